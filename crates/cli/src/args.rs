@@ -93,14 +93,14 @@ pub struct SimulateArgs {
         long,
         value_name = "N",
         default_value_t = 2.7,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub target: f64,
     /// Feedforward gain K (V/V). Default 300.
-    #[arg(long, value_name = "K", allow_negative_numbers = true)]
+    #[arg(long, value_name = "K", allow_hyphen_values = true)]
     pub gain: Option<f64>,
     /// Rate gain ℓ (V/V). Default 25.
-    #[arg(long, value_name = "L", allow_negative_numbers = true)]
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
     pub rate_gain: Option<f64>,
     /// Loop architecture.
     #[arg(long = "loop", value_enum, default_value_t = LoopFlag::Fig1)]
@@ -116,23 +116,23 @@ pub struct SimulateArgs {
         long,
         value_name = "HZ",
         default_value_t = 1000.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub sample_rate: f64,
     /// Apparatus file (TOML); default the Rhino XR-1.
     #[arg(long, value_name = "FILE")]
     pub apparatus: Option<PathBuf>,
     /// Duration (s); for dc-response the dwell per level.
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub t_end: Option<f64>,
     /// Open-loop step voltage (V), open-loop-step only. Default 7.
-    #[arg(long, value_name = "V", allow_negative_numbers = true)]
+    #[arg(long, value_name = "V", allow_hyphen_values = true)]
     pub volts: Option<f64>,
     /// Initial gap (m), impact only. Default 0.008.
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub gap: Option<f64>,
     /// Force setpoint (N), impact only. Default 2.727 (Test 1's 60 mV at the adder).
-    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub setpoint: Option<f64>,
     /// Force-step only: follow this setpoint profile instead of the thesis's step — a CSV of
     /// `time,force` rows (s, N; a header line and `#` comments allowed), piecewise linear.
@@ -140,7 +140,7 @@ pub struct SimulateArgs {
     pub reference: Option<PathBuf>,
     /// Force-step only: ramp the setpoint from 0.45 N to 2.7 N at this rate (N/s) from 0.1 s,
     /// instead of stepping it.
-    #[arg(long, value_name = "N_PER_S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "N_PER_S", allow_hyphen_values = true)]
     pub ramp: Option<f64>,
     /// Noise seed.
     #[arg(long, value_name = "N", default_value_t = 0)]
@@ -168,7 +168,7 @@ pub struct DigitalArgs {
         long,
         value_name = "K",
         default_value_t = 300.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub gain: f64,
     /// Rate gain ℓ (V/V).
@@ -176,7 +176,7 @@ pub struct DigitalArgs {
         long,
         value_name = "L",
         default_value_t = 25.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub rate_gain: f64,
     /// Loop architecture.
@@ -264,10 +264,10 @@ pub struct IdentifyPlantArgs {
     #[arg(long, value_name = "UNIT")]
     pub input_unit: Option<String>,
     /// Step amplitude (V) when there is no input column.
-    #[arg(long, value_name = "V", allow_negative_numbers = true)]
+    #[arg(long, value_name = "V", allow_hyphen_values = true)]
     pub amplitude: Option<f64>,
     /// Step time (s) when there is no input column.
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub trigger_time: Option<f64>,
     /// Number of zeros.
     #[arg(long, value_name = "N", default_value_t = 1)]
@@ -281,7 +281,7 @@ pub struct IdentifyPlantArgs {
     pub method: String,
     /// The measured critical gain of the proportional loop (needed by --method thesis; with lsq
     /// the fit holds the model's critical gain at it).
-    #[arg(long, value_name = "K", allow_negative_numbers = true)]
+    #[arg(long, value_name = "K", allow_hyphen_values = true)]
     pub critical_gain: Option<f64>,
     /// With --critical-gain and lsq: use it only to start the fit, not as a constraint.
     #[arg(long)]
@@ -313,7 +313,7 @@ pub struct IdentifySensorArgs {
     #[arg(long)]
     pub second_mode: bool,
     /// Fit at most this long after the break (s).
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub window: Option<f64>,
     /// Include the data/model/residual series in the JSON.
     #[arg(long)]
@@ -433,14 +433,14 @@ pub struct SystemArgs {
     #[command(flatten)]
     pub models: ModelArgs,
     /// Feedforward gain K (V/V).
-    #[arg(long, value_name = "K", allow_negative_numbers = true)]
+    #[arg(long, value_name = "K", allow_hyphen_values = true)]
     pub gain: f64,
     /// Rate feedback gain ℓ (V/V).
     #[arg(
         long,
         value_name = "L",
         default_value_t = 0.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub rate_gain: f64,
     /// Loop architecture.
@@ -494,10 +494,10 @@ pub struct StepArgs {
     #[command(flatten)]
     pub system: SystemArgs,
     /// End of the time grid (s). Default: chosen from the poles.
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub t_end: Option<f64>,
     /// Grid step (s). Default: chosen from the poles.
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub dt: Option<f64>,
     /// Output.
     #[command(flatten)]
@@ -529,7 +529,7 @@ pub struct RlocusArgs {
         long,
         value_name = "L",
         default_value_t = 0.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub rate_gain: f64,
     /// Loop architecture.
@@ -579,7 +579,7 @@ pub struct ApparatusModelArgs {
     #[arg(long, value_enum, default_value_t = TestFlag::ForceStep)]
     pub test: TestFlag,
     /// Duration of each apparatus run (s); default 2 for the force step, 1 for the impact.
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub run_time: Option<f64>,
 }
 
@@ -611,22 +611,22 @@ pub struct TuneArgs {
     pub objective: ObjectiveFlag,
     /// Largest overshoot allowed (%). Default 0 on the linear model; 1 on the apparatus, whose
     /// gauge noise (0.3 mV RMS, 3σ ≈ 0.9 % of the 2.25 N step) hides anything smaller.
-    #[arg(long, value_name = "PCT", allow_negative_numbers = true)]
+    #[arg(long, value_name = "PCT", allow_hyphen_values = true)]
     pub max_overshoot: Option<f64>,
     /// Require dy/dt ≥ 0 throughout (the thesis's "monotonically increasing").
     #[arg(long)]
     pub monotonic: bool,
     /// Smallest gain margin allowed (dB).
-    #[arg(long, value_name = "DB", allow_negative_numbers = true)]
+    #[arg(long, value_name = "DB", allow_hyphen_values = true)]
     pub min_gain_margin: Option<f64>,
     /// Smallest phase margin allowed (degrees).
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub min_phase_margin: Option<f64>,
     /// Largest drive voltage |u| allowed for the thesis's 0.45 → 2.7 N step (V).
-    #[arg(long, value_name = "VOLTS", allow_negative_numbers = true)]
+    #[arg(long, value_name = "VOLTS", allow_hyphen_values = true)]
     pub max_effort: Option<f64>,
     /// Largest peak force allowed (N), for --model apparatus (the impact test's limit).
-    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub max_peak_force: Option<f64>,
     /// The apparatus evaluation.
     #[command(flatten)]
@@ -655,7 +655,7 @@ pub struct TuneArgs {
         long,
         value_name = "PCT",
         default_value_t = 10.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub spread: f64,
     /// Share of the drawn plants that must meet the constraints (%).
@@ -663,7 +663,7 @@ pub struct TuneArgs {
         long,
         value_name = "PCT",
         default_value_t = 95.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub confidence: f64,
     /// Seed of the Monte Carlo.
@@ -709,7 +709,8 @@ pub struct SweepArgs {
 /// A transfer function from a flag: an expression, or `@file.json` with `num`/`den`.
 pub fn system(flag: &str, value: &str) -> Result<TransferFunction> {
     if let Some(path) = value.strip_prefix('@') {
-        let text = std::fs::read_to_string(path).map_err(usage(format!("{flag} {value}")))?;
+        let path = std::path::Path::new(path);
+        let text = crate::input::read_text(flag, path, crate::input::MAX_SMALL_FILE)?;
         #[derive(serde::Deserialize)]
         struct NumDen {
             num: Vec<f64>,
@@ -721,7 +722,35 @@ pub fn system(flag: &str, value: &str) -> Result<TransferFunction> {
         return TransferFunction::from_descending(&nd.num, &nd.den)
             .map_err(usage(format!("{flag} {value}")));
     }
-    piezogrip_lti::parse(value).map_err(usage(format!("{flag} '{value}'")))
+    piezogrip_lti::parse(value).map_err(usage(format!("{flag} '{}'", shorten(value))))
+}
+
+/// `text` cut to a length an error line can carry (the first 60 characters, then how many more).
+pub fn shorten(text: &str) -> String {
+    const KEEP: usize = 60;
+    let n = text.chars().count();
+    if n <= KEEP {
+        text.to_string()
+    } else {
+        let head: String = text.chars().take(KEEP).collect();
+        format!("{head}… ({} more characters)", n - KEEP)
+    }
+}
+
+/// A number as an error message shows it: short, whatever its magnitude (`1e-320`, not 320
+/// digits).
+pub fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if (1e-4..1e7).contains(&a) {
+        let s = format!("{v:.6}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        s.to_string()
+    } else {
+        format!("{v:e}")
+    }
 }
 
 /// Rejects NaN and infinities in a flag.
@@ -729,7 +758,10 @@ pub fn finite(flag: &str, v: f64) -> Result<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(usage_msg(format!("{flag} {v}: expected a finite number")))
+        Err(usage_msg(format!(
+            "{flag} {}: expected a finite number",
+            num(v)
+        )))
     }
 }
 
@@ -762,4 +794,70 @@ pub fn range2(flag: &str, s: &str) -> Result<(f64, f64)> {
         )));
     }
     Ok((a, b))
+}
+
+impl Command {
+    /// Every file the command will write, with the flag that names it and whether `--force`
+    /// allows replacing it — checked before anything is computed or written.
+    pub fn outputs(&self) -> Vec<(&'static str, PathBuf, bool)> {
+        let mut v = Vec::new();
+        let mut both = |o: &OutputArgs, p: Option<&PlotArgs>| {
+            if let Some(path) = &o.out {
+                v.push(("--out", path.clone(), o.force));
+            }
+            if let Some(path) = p.and_then(|p| p.plot.as_ref()) {
+                v.push(("--plot", path.clone(), o.force));
+            }
+        };
+        match self {
+            Command::Reproduce(a) => both(&a.output, None),
+            Command::Step(a) => both(&a.output, Some(&a.plot)),
+            Command::Margins(a) => both(&a.output, None),
+            Command::Rlocus(a) => both(&a.output, Some(&a.plot)),
+            Command::Tune(a) => both(&a.output, None),
+            Command::Simulate(a) => both(&a.output, Some(&a.plot)),
+            Command::Experiments(a) => both(&a.output, None),
+            Command::Digital(a) => both(&a.output, Some(&a.plot)),
+            Command::Identify(IdentifyCommand::Plant(a)) => both(&a.output, Some(&a.plot)),
+            Command::Identify(IdentifyCommand::RateSensor(a)) => both(&a.output, Some(&a.plot)),
+            Command::Sweep(a) => {
+                v.push(("--out", a.out.clone(), a.force));
+                if let Some(p) = &a.plot.plot {
+                    v.push(("--plot", p.clone(), a.force));
+                }
+            }
+            Command::Apparatus(a) => {
+                if let Some(p) = &a.out {
+                    v.push(("--out", p.clone(), a.force));
+                }
+            }
+            Command::Figures(_) | Command::Report(_) | Command::Dashboard(_) => {}
+        }
+        v
+    }
+}
+
+/// Checks every output of `command` before it runs: each target writable and replaceable (see
+/// [`crate::output::check_target`]), `--plot` with a known extension, and no two outputs on one
+/// path.
+pub fn preflight(command: &Command) -> Result<()> {
+    let outs = command.outputs();
+    for (flag, path, force) in &outs {
+        crate::output::check_target(flag, path, *force)?;
+        if *flag == "--plot" {
+            piezogrip_plot::Format::from_path(path)
+                .map_err(usage(format!("--plot {}", path.display())))?;
+        }
+    }
+    for (i, (fa, pa, _)) in outs.iter().enumerate() {
+        for (fb, pb, _) in &outs[i + 1..] {
+            if pa == pb {
+                return Err(usage_msg(format!(
+                    "{fa} and {fb} name the same file {}; give two paths",
+                    pa.display()
+                )));
+            }
+        }
+    }
+    Ok(())
 }

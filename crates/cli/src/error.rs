@@ -26,9 +26,39 @@ impl CliError {
             CliError::Usage(e) | CliError::Failure(e) => e,
         };
         e.chain()
-            .map(|c| c.to_string())
+            .map(|c| one_line(&c.to_string()))
             .collect::<Vec<_>>()
             .join(": ")
+    }
+}
+
+/// A message on one line: the source snippets some parsers add (`1 | text`, `  ^`) dropped,
+/// the remaining lines joined with ": ".
+fn one_line(msg: &str) -> String {
+    msg.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .filter(|l| !l.starts_with('|') && !l.chars().all(|c| c == '^' || c == ' ' || c == '-'))
+        .filter(|l| {
+            // "12 | code" snippet lines
+            let digits = l.chars().take_while(|c| c.is_ascii_digit()).count();
+            !(digits > 0 && l[digits..].trim_start().starts_with('|'))
+        })
+        .collect::<Vec<_>>()
+        .join(": ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::one_line;
+
+    #[test]
+    fn toml_snippets_are_folded_into_one_line() {
+        let m = "TOML parse error at line 1, column 3\n  |\n1 | vm\n  |   ^\nkey with no value, expected `=`\n";
+        assert_eq!(
+            one_line(m),
+            "TOML parse error at line 1, column 3: key with no value, expected `=`"
+        );
     }
 }
 

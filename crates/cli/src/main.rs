@@ -9,6 +9,7 @@
 mod args;
 mod cmd;
 mod error;
+mod input;
 mod output;
 
 use clap::Parser;
@@ -24,10 +25,13 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    if !matches!(cli.command, args::Command::Dashboard(_)) {
+        output::install_signal_cleanup();
+    }
     match cmd::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", e.message());
+            output::note(format_args!("error: {}", e.message()));
             ExitCode::from(e.code())
         }
     }

@@ -39,7 +39,7 @@ fn csv_options(
 
 /// Reads and parses a data file; every problem is a usage error naming the file and the line.
 fn read(path: &Path, opts: &CsvOptions) -> Result<piezogrip_ident::Record> {
-    let f = std::fs::File::open(path).map_err(usage(format!("--data {}", path.display())))?;
+    let f = crate::input::reader("--data", path, crate::input::MAX_RECORD_FILE)?;
     read_csv(std::io::BufReader::new(f), opts).map_err(usage(format!("{}", path.display())))
 }
 

@@ -12,6 +12,7 @@ use crate::error::Result;
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
+    crate::args::preflight(&cli.command)?;
     match cli.command {
         Command::Reproduce(a) => reproduce::run(a),
         Command::Step(a) => analysis::step(a),

@@ -32,44 +32,70 @@ pub fn plot_to(path: &Path, figure: &Figure, overwrite: bool) -> Result<()> {
     write_atomic(path, &bytes, overwrite)
 }
 
-/// Makes `dir` (one level) and checks it is a writable folder.
-fn prepare_dir(dir: &Path) -> Result<()> {
-    if !dir.exists() {
-        std::fs::create_dir(dir)
-            .map_err(usage(format!("cannot create the folder {}", dir.display())))?;
+/// Checks that `dir` (given with `--out`) is a folder, or can be made one: it exists and is a
+/// folder, or it is missing and its parent is a folder. Nothing is created yet.
+fn check_dir(dir: &Path) -> Result<()> {
+    let shown = dir.display();
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => Err(usage_msg(format!(
+            "--out {shown} exists and is not a folder"
+        ))),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let parent = match dir.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+                _ => PathBuf::from("."),
+            };
+            match std::fs::metadata(&parent) {
+                Ok(m) if m.is_dir() => Ok(()),
+                Ok(_) => Err(usage_msg(format!(
+                    "--out {shown}: {} is not a folder",
+                    parent.display()
+                ))),
+                Err(_) => Err(usage_msg(format!(
+                    "--out {shown}: the folder {} does not exist (only one level is created)",
+                    parent.display()
+                ))),
+            }
+        }
+        Err(e) => Err(usage_msg(format!("--out {shown}: cannot inspect it: {e}"))),
     }
+}
+
+/// Makes `dir` (one level) once everything is computed and checked.
+fn make_dir(dir: &Path) -> Result<()> {
     if !dir.is_dir() {
-        return Err(usage_msg(format!("{} is not a folder", dir.display())));
+        std::fs::create_dir(dir).map_err(failure(format!(
+            "cannot create the folder {}",
+            dir.display()
+        )))?;
     }
-    let probe = dir.join(format!(".piezogrip-probe-{}", std::process::id()));
-    std::fs::write(&probe, b"").map_err(usage(format!(
-        "the folder {} is not writable",
-        dir.display()
-    )))?;
-    let _ = std::fs::remove_file(&probe);
     Ok(())
 }
 
-/// Refuses to start when any target exists (unless `force`), so nothing is half-written.
+/// Refuses to start when any target exists (unless `force`) or is not a regular file, so nothing
+/// is half-written.
 fn check_targets(paths: &[PathBuf], force: bool) -> Result<()> {
-    if force {
-        return Ok(());
-    }
     let existing: Vec<String> = paths
         .iter()
-        .filter(|p| p.exists())
+        .filter(|p| std::fs::symlink_metadata(p).is_ok_and(|m| m.is_file()))
         .map(|p| p.display().to_string())
         .collect();
-    if existing.is_empty() {
-        Ok(())
-    } else {
-        Err(usage_msg(format!(
+    if !force && !existing.is_empty() {
+        return Err(usage_msg(format!(
             "{} already exist{} (pass --force to replace): {}",
             existing.len(),
             if existing.len() == 1 { "s" } else { "" },
             existing.join(", ")
-        )))
+        )));
     }
+    for p in paths
+        .iter()
+        .filter(|p| std::fs::symlink_metadata(p).is_ok())
+    {
+        crate::output::check_target("--out", p, true)?;
+    }
+    Ok(())
 }
 
 fn options(models: &crate::args::ModelArgs) -> Result<FigureOptions> {
@@ -83,7 +109,7 @@ fn options(models: &crate::args::ModelArgs) -> Result<FigureOptions> {
 
 pub fn figures_cmd(a: FiguresArgs) -> Result<()> {
     let opts = options(&a.models)?;
-    prepare_dir(&a.out)?;
+    check_dir(&a.out)?;
     let pb = progress(8, "computing figures");
     let figs =
         figures(&opts, &|done, _| pb.set_position(done as u64)).map_err(failure("figures"))?;
@@ -112,23 +138,29 @@ pub fn figures_cmd(a: FiguresArgs) -> Result<()> {
         pb.inc(1);
     }
     pb.finish_and_clear();
+    make_dir(&a.out)?;
     for (path, bytes) in &files {
         write_atomic(path, bytes, true)?;
     }
-    eprintln!("{} files written to {}", files.len(), a.out.display());
+    crate::output::note(format_args!(
+        "{} files written to {}",
+        files.len(),
+        a.out.display()
+    ));
     Ok(())
 }
 
 pub fn report_cmd(a: ReportArgs) -> Result<()> {
     let opts = options(&a.models)?;
-    prepare_dir(&a.out)?;
+    check_dir(&a.out)?;
     let target = a.out.join("report.html");
     check_targets(std::slice::from_ref(&target), a.force)?;
     let pb = progress(8, "computing the report");
     let html = piezogrip_report::document(&opts, &|done, _| pb.set_position(done as u64))
         .map_err(failure("report"))?;
     pb.finish_and_clear();
+    make_dir(&a.out)?;
     write_atomic(&target, html.as_bytes(), true)?;
-    eprintln!("report written to {}", target.display());
+    crate::output::note(format_args!("report written to {}", target.display()));
     Ok(())
 }

@@ -19,12 +19,14 @@ use std::path::Path;
 pub fn load_apparatus(path: Option<&Path>) -> Result<Apparatus> {
     match path {
         None => Ok(Apparatus::rhino_xr1()),
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(usage(format!("--apparatus {}", p.display())))?;
-            Apparatus::from_toml_str(&text).map_err(usage(format!("--apparatus {}", p.display())))
-        }
+        Some(p) => load_apparatus_file("--apparatus", p),
     }
+}
+
+/// Loads the apparatus file `p` given with `flag`.
+fn load_apparatus_file(flag: &str, p: &Path) -> Result<Apparatus> {
+    let text = crate::input::read_text(flag, p, crate::input::MAX_SMALL_FILE)?;
+    Apparatus::from_toml_str(&text).map_err(usage(format!("{flag} {}", p.display())))
 }
 
 /// A simulation error: bad options are usage errors; a divergence is a failure.
@@ -269,7 +271,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     let reference = match (&a.reference, a.ramp) {
         (Some(path), _) => {
             let flag = format!("--reference {}", path.display());
-            let text = std::fs::read_to_string(path).map_err(usage(flag.clone()))?;
+            let text = crate::input::read_text("--reference", path, crate::input::MAX_RECORD_FILE)?;
             Some(Reference::from_csv_scaled(&text, v).map_err(usage(flag))?)
         }
         (None, Some(rate)) => {
@@ -405,8 +407,8 @@ pub fn experiments(a: ExperimentsArgs) -> Result<()> {
 
 pub fn apparatus(a: ApparatusArgs) -> Result<()> {
     if let Some(path) = &a.check {
-        load_apparatus(Some(path))?;
-        println!("{}: valid", path.display());
+        load_apparatus_file("--check", path)?;
+        crate::output::stdout(&format!("{}: valid\n", path.display()))?;
         return Ok(());
     }
     let text = Apparatus::rhino_xr1().to_toml_string();

@@ -438,6 +438,10 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         );
         crate::cmd::show::plot_to(path, &fig, a.force)?;
     }
-    eprintln!("{} points written to {}", rows.len(), a.out.display());
+    crate::output::note(format_args!(
+        "{} points written to {}",
+        rows.len(),
+        a.out.display()
+    ));
     Ok(())
 }
