@@ -48,20 +48,6 @@ fn one_line(msg: &str) -> String {
         .join(": ")
 }
 
-#[cfg(test)]
-mod tests {
-    use super::one_line;
-
-    #[test]
-    fn toml_snippets_are_folded_into_one_line() {
-        let m = "TOML parse error at line 1, column 3\n  |\n1 | vm\n  |   ^\nkey with no value, expected `=`\n";
-        assert_eq!(
-            one_line(m),
-            "TOML parse error at line 1, column 3: key with no value, expected `=`"
-        );
-    }
-}
-
 /// Result alias.
 pub type Result<T, E = CliError> = core::result::Result<T, E>;
 
@@ -78,4 +64,18 @@ pub fn failure<E: Into<anyhow::Error>>(context: impl Display) -> impl FnOnce(E) 
 /// A usage error from a message.
 pub fn usage_msg(msg: impl Display) -> CliError {
     CliError::Usage(anyhow::anyhow!("{msg}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::one_line;
+
+    #[test]
+    fn toml_snippets_are_folded_into_one_line() {
+        let m = "TOML parse error at line 1, column 3\n  |\n1 | vm\n  |   ^\nkey with no value, expected `=`\n";
+        assert_eq!(
+            one_line(m),
+            "TOML parse error at line 1, column 3: key with no value, expected `=`"
+        );
+    }
 }
