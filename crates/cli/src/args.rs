@@ -81,21 +81,52 @@ pub enum PowerStageFlag {
     Linear,
 }
 
+/// The `--scenario` of `simulate`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ScenarioFlag {
+    /// Figs. 16–17: the motor's speed against a DC drive voltage, in free air.
+    DcResponse,
+    /// Fig. 18: an open-loop voltage step onto the object.
+    OpenLoopStep,
+    /// Figs. 27–28: the 0.45 → 2.7 N force step in contact.
+    ForceStep,
+    /// Fig. 29: closing from wide open onto the object.
+    Impact,
+    /// The firmware's grasp sequencer from wide open to release.
+    Grasp,
+}
+
+impl ScenarioFlag {
+    /// The simulator's scenario; `None` for the grasp, which the firmware's sequencer runs.
+    pub fn scenario(self) -> Option<piezogrip_sim::Scenario> {
+        use piezogrip_sim::Scenario;
+        match self {
+            ScenarioFlag::DcResponse => Some(Scenario::DcResponse),
+            ScenarioFlag::OpenLoopStep => Some(Scenario::OpenLoopStep),
+            ScenarioFlag::ForceStep => Some(Scenario::ForceStep),
+            ScenarioFlag::Impact => Some(Scenario::Impact),
+            ScenarioFlag::Grasp => None,
+        }
+    }
+
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self.scenario() {
+            Some(s) => s.name(),
+            None => "grasp",
+        }
+    }
+}
+
 /// `simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
-    /// Scenario: dc-response, open-loop-step, force-step, impact, or grasp (the firmware's grasp
-    /// sequencer from wide open to release).
-    #[arg(long)]
-    pub scenario: String,
-    /// Grasp: target force (N).
-    #[arg(
-        long,
-        value_name = "N",
-        default_value_t = 2.7,
-        allow_hyphen_values = true
-    )]
-    pub target: f64,
+    /// Scenario.
+    #[arg(long, value_enum)]
+    pub scenario: ScenarioFlag,
+    /// Grasp only: target force (N). Default 2.7.
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    pub target: Option<f64>,
     /// Feedforward gain K (V/V). Default 300.
     #[arg(long, value_name = "K", allow_hyphen_values = true)]
     pub gain: Option<f64>,
@@ -103,14 +134,14 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "L", allow_hyphen_values = true)]
     pub rate_gain: Option<f64>,
     /// Loop architecture.
-    #[arg(long = "loop", value_enum, default_value_t = LoopFlag::Fig1)]
-    pub loop_kind: LoopFlag,
+    #[command(flatten)]
+    pub loop_kind: LoopArgs,
     /// Power stage (default: the apparatus file's).
     #[arg(long, value_enum)]
     pub power_stage: Option<PowerStageFlag>,
-    /// Controller.
-    #[arg(long, value_enum, default_value_t = ControllerFlag::Analog)]
-    pub controller: ControllerFlag,
+    /// Controller (default analog; the grasp always runs the firmware).
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerFlag>,
     /// Sample rate of the digital controller (Hz).
     #[arg(
         long,
@@ -119,9 +150,9 @@ pub struct SimulateArgs {
         allow_hyphen_values = true
     )]
     pub sample_rate: f64,
-    /// Apparatus file (TOML); default the Rhino XR-1.
-    #[arg(long, value_name = "FILE")]
-    pub apparatus: Option<PathBuf>,
+    /// The apparatus.
+    #[command(flatten)]
+    pub apparatus: ApparatusFileArgs,
     /// Duration (s); for dc-response the dwell per level.
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub t_end: Option<f64>,
@@ -153,6 +184,14 @@ pub struct SimulateArgs {
     pub plot: PlotArgs,
 }
 
+/// The `--apparatus FILE` flag, shared by every command that runs the simulated apparatus.
+#[derive(Debug, Args, Clone, Default)]
+pub struct ApparatusFileArgs {
+    /// Apparatus file (TOML, as `piezogrip apparatus` writes it); default the Rhino XR-1.
+    #[arg(long = "apparatus", value_name = "FILE")]
+    pub path: Option<PathBuf>,
+}
+
 /// `digital`.
 #[derive(Debug, Args)]
 pub struct DigitalArgs {
@@ -180,11 +219,11 @@ pub struct DigitalArgs {
     )]
     pub rate_gain: f64,
     /// Loop architecture.
-    #[arg(long = "loop", value_enum, default_value_t = LoopFlag::Fig1)]
-    pub loop_kind: LoopFlag,
-    /// Apparatus file (TOML); default the Rhino XR-1.
-    #[arg(long, value_name = "FILE")]
-    pub apparatus: Option<PathBuf>,
+    #[command(flatten)]
+    pub loop_kind: LoopArgs,
+    /// The apparatus.
+    #[command(flatten)]
+    pub apparatus: ApparatusFileArgs,
     /// Noise seed.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
@@ -199,9 +238,9 @@ pub struct DigitalArgs {
 /// `experiments`.
 #[derive(Debug, Args)]
 pub struct ExperimentsArgs {
-    /// Apparatus file (TOML); default the Rhino XR-1.
-    #[arg(long, value_name = "FILE")]
-    pub apparatus: Option<PathBuf>,
+    /// The apparatus.
+    #[command(flatten)]
+    pub apparatus: ApparatusFileArgs,
     /// Output.
     #[command(flatten)]
     pub output: OutputArgs,
@@ -277,8 +316,8 @@ pub struct IdentifyPlantArgs {
     pub poles: usize,
     /// Method: the thesis's procedure of §3.1, or least squares with the sensitivity functions
     /// of §5.1 (started from the thesis's procedure).
-    #[arg(long, value_name = "METHOD", default_value = "lsq")]
-    pub method: String,
+    #[arg(long, value_enum, default_value_t = MethodFlag::Lsq)]
+    pub method: MethodFlag,
     /// The measured critical gain of the proportional loop (needed by --method thesis; with lsq
     /// the fit holds the model's critical gain at it).
     #[arg(long, value_name = "K", allow_hyphen_values = true)]
@@ -298,6 +337,24 @@ pub struct IdentifyPlantArgs {
     /// Plot output.
     #[command(flatten)]
     pub plot: PlotArgs,
+}
+
+/// `identify plant --method`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MethodFlag {
+    /// The thesis's graphical procedure of §3.1 (needs --critical-gain).
+    Thesis,
+    /// Least squares with the sensitivity functions of §5.1, started from the thesis's procedure.
+    Lsq,
+}
+
+impl From<MethodFlag> for piezogrip_ident::Method {
+    fn from(m: MethodFlag) -> Self {
+        match m {
+            MethodFlag::Thesis => piezogrip_ident::Method::Thesis,
+            MethodFlag::Lsq => piezogrip_ident::Method::Lsq,
+        }
+    }
 }
 
 /// `identify rate-sensor`.
@@ -379,28 +436,41 @@ pub struct OutputArgs {
     pub force: bool,
 }
 
-/// The loop architecture flag.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum LoopFlag {
-    /// Figure 1: u = K·(r − F − ℓ·Ḟ).
-    Fig1,
-    /// Figure 23: u = K·(r − F) − ℓ·Ḟ.
-    Fig23,
+/// The `--loop` flag, shared by every command that closes the loop.
+#[derive(Debug, Args, Clone, Copy)]
+pub struct LoopArgs {
+    /// Loop architecture: fig1 (u = K·(r − F − ℓ·Ḟ)) or fig23 (u = K·(r − F) − ℓ·Ḟ).
+    #[arg(
+        long = "loop",
+        value_name = "fig1|fig23",
+        default_value = "fig1",
+        value_parser = loop_kind_parser()
+    )]
+    pub kind: LoopKind,
 }
 
-impl LoopFlag {
+/// `fig1|fig23` → the thesis's [`LoopKind`] (the one loop enum of the host crates).
+fn loop_kind_parser() -> impl clap::builder::TypedValueParser<Value = LoopKind> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(["fig1", "fig23"]).map(|s| {
+        if s == "fig23" {
+            LoopKind::Fig23
+        } else {
+            LoopKind::Fig1
+        }
+    })
+}
+
+impl LoopArgs {
     /// `fig1` or `fig23`.
     pub fn name(self) -> &'static str {
-        LoopKind::from(self).name()
+        self.kind.name()
     }
 }
 
-impl From<LoopFlag> for LoopKind {
-    fn from(l: LoopFlag) -> Self {
-        match l {
-            LoopFlag::Fig1 => LoopKind::Fig1,
-            LoopFlag::Fig23 => LoopKind::Fig23,
-        }
+impl From<LoopArgs> for LoopKind {
+    fn from(l: LoopArgs) -> Self {
+        l.kind
     }
 }
 
@@ -444,8 +514,8 @@ pub struct SystemArgs {
     )]
     pub rate_gain: f64,
     /// Loop architecture.
-    #[arg(long = "loop", value_enum, default_value_t = LoopFlag::Fig1)]
-    pub loop_kind: LoopFlag,
+    #[command(flatten)]
+    pub loop_kind: LoopArgs,
 }
 
 impl SystemArgs {
@@ -533,8 +603,8 @@ pub struct RlocusArgs {
     )]
     pub rate_gain: f64,
     /// Loop architecture.
-    #[arg(long = "loop", value_enum, default_value_t = LoopFlag::Fig1)]
-    pub loop_kind: LoopFlag,
+    #[command(flatten)]
+    pub loop_kind: LoopArgs,
     /// Gains K at which to compute the poles: FROM:TO:N.
     #[arg(
         long,
@@ -572,9 +642,9 @@ pub enum TestFlag {
 /// Flags of an apparatus evaluation.
 #[derive(Debug, Args, Clone)]
 pub struct ApparatusModelArgs {
-    /// Apparatus file (TOML), for --model apparatus; default the Rhino XR-1.
-    #[arg(long, value_name = "FILE")]
-    pub apparatus: Option<PathBuf>,
+    /// The apparatus.
+    #[command(flatten)]
+    pub apparatus: ApparatusFileArgs,
     /// Experiment of each apparatus evaluation.
     #[arg(long, value_enum, default_value_t = TestFlag::ForceStep)]
     pub test: TestFlag,
@@ -604,8 +674,8 @@ pub struct TuneArgs {
     #[arg(long, value_enum, default_value_t = ModelFlag::Linear)]
     pub model: ModelFlag,
     /// Loop architecture.
-    #[arg(long = "loop", value_enum, default_value_t = LoopFlag::Fig1)]
-    pub loop_kind: LoopFlag,
+    #[command(flatten)]
+    pub loop_kind: LoopArgs,
     /// What to minimise.
     #[arg(long, value_enum, default_value_t = ObjectiveFlag::Rise)]
     pub objective: ObjectiveFlag,
@@ -684,8 +754,8 @@ pub struct SweepArgs {
     #[arg(long, value_enum, default_value_t = ModelFlag::Linear)]
     pub model: ModelFlag,
     /// Loop architecture.
-    #[arg(long = "loop", value_enum, default_value_t = LoopFlag::Fig1)]
-    pub loop_kind: LoopFlag,
+    #[command(flatten)]
+    pub loop_kind: LoopArgs,
     /// Gains K: FROM:TO:N.
     #[arg(long, value_name = "FROM:TO:N", allow_hyphen_values = true)]
     pub gain: String,

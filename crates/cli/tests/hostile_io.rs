@@ -297,3 +297,86 @@ fn extreme_numbers_are_shown_short_and_negative_infinity_is_a_number() {
     assert!(err.contains("--gain -inf"), "{err}");
     assert!(err.contains("finite"), "{err}");
 }
+
+#[test]
+fn messages_name_what_the_user_typed() {
+    // Each: the arguments, and what the one-line message must contain.
+    let cases: &[(&[&str], &str)] = &[
+        (&["step", "--gain", "300", "--t-end", "-1"], "--t-end -1"),
+        (&["step", "--gain", "300", "--dt", "0"], "--dt 0"),
+        (
+            &["tune", "--robust", "10", "--spread", "100"],
+            "--spread 100: expected a spread in [0, 90] %",
+        ),
+        (
+            &["tune", "--robust", "10", "--confidence", "0"],
+            "--confidence 0",
+        ),
+        (
+            &["simulate", "--scenario", "grasp", "--volts", "3"],
+            "--volts applies to --scenario open-loop-step only",
+        ),
+        (
+            &["simulate", "--scenario", "grasp", "--ramp", "3"],
+            "--ramp applies to --scenario force-step only",
+        ),
+        (
+            &["simulate", "--scenario", "grasp", "--setpoint", "1"],
+            "--setpoint applies",
+        ),
+        (
+            &["simulate", "--scenario", "impact", "--target", "1"],
+            "--target applies to --scenario grasp only",
+        ),
+        (
+            &[
+                "simulate",
+                "--scenario",
+                "force-step",
+                "--controller",
+                "digital",
+                "--sample-rate",
+                "3000",
+            ],
+            "--sample-rate 3000",
+        ),
+        (
+            &[
+                "simulate",
+                "--scenario",
+                "force-step",
+                "--controller",
+                "digital",
+                "--sample-rate",
+                "1e-320",
+            ],
+            "--sample-rate 1e-320",
+        ),
+        (
+            &["margins", "--gain", "1e300", "--rate-gain", "nan"],
+            "--rate-gain NaN",
+        ),
+    ];
+    for (args, want) in cases {
+        let (code, err) = fails(args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err:?} lacks {want:?}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.len() < 300, "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_low_sample_rate_runs_with_the_derivative_filter_lowered() {
+    // 100 Hz used to fail with "derivative_lowpass = 100 is above its maximum 50".
+    let o = run(&[
+        "simulate",
+        "--scenario",
+        "grasp",
+        "--sample-rate",
+        "100",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

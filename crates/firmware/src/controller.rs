@@ -159,6 +159,21 @@ impl ControllerConfig {
         }
     }
 
+    /// The same configuration sampled every `period`. The derivative low-pass corner keeps its
+    /// value where the rate allows it; below 250 Hz the default 100 Hz corner would sit at or
+    /// above 0.4·f_s (too close to Nyquist), so it is lowered to 0.4·f_s — every sample rate that
+    /// [`ControllerConfig::validate`] accepts then has a valid configuration.
+    pub fn at_sample_period(mut self, period: Seconds<f32>) -> Self {
+        self.sample_period = period;
+        if let Some(f) = self.derivative_lowpass {
+            let limit = 0.4 / period.0;
+            if period.0 > 0.0 && f.0 > limit {
+                self.derivative_lowpass = Some(Hertz(limit));
+            }
+        }
+        self
+    }
+
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), Error> {
         let t = positive("sample_period", self.sample_period.0)?;

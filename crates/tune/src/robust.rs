@@ -43,7 +43,7 @@ impl Uncertainty {
             return Err(Error::Invalid {
                 name: "spread",
                 value: self.spread,
-                expected: "in [0, 90] %",
+                expected: "a fraction in [0, 0.9] (0 to 90 %)",
             });
         }
         if !(1..=100_000).contains(&self.samples) {

@@ -1,7 +1,7 @@
 //! `piezogrip step`, `margins` and `rlocus`: the linear analysis of a force loop.
 
 use crate::args::{MarginsArgs, RlocusArgs, StepArgs, finite, range3};
-use crate::error::{CliError, Result, failure, usage};
+use crate::error::{CliError, Result, failure, usage, usage_msg};
 use crate::output::{Format, Sink, json, table};
 use piezogrip_lti::{
     C64, Error as LtiError, StepInfoOptions, StepModel, TimeGrid, check_settles, default_grid,
@@ -33,11 +33,24 @@ fn settle_error(e: LtiError) -> CliError {
 fn grid_for(model: &StepModel, t_end: Option<f64>, dt: Option<f64>) -> Result<TimeGrid> {
     let default = default_grid(model).map_err(failure("cannot choose a time grid"))?;
     let t_end = match t_end {
-        Some(t) => finite("--t-end", t)?,
+        Some(t) if finite("--t-end", t)? > 0.0 => t,
+        Some(t) => {
+            return Err(usage_msg(format!(
+                "--t-end {}: expected a duration > 0 s",
+                crate::args::num(t)
+            )));
+        }
         None => default.t_end(),
     };
     let dt = match dt {
-        Some(d) => finite("--dt", d)?,
+        Some(d) if finite("--dt", d)? > 0.0 && d <= t_end => d,
+        Some(d) => {
+            return Err(usage_msg(format!(
+                "--dt {}: expected a step > 0 s and at most --t-end ({} s)",
+                crate::args::num(d),
+                crate::args::num(t_end)
+            )));
+        }
         None => default.dt().min(t_end / 10.0),
     };
     TimeGrid::try_new(t_end, dt).map_err(usage("--t-end/--dt"))

@@ -106,7 +106,7 @@ fn fit_figure(title: &str, series: &[Series]) -> piezogrip_plot::Figure {
 }
 
 fn plant(a: IdentifyPlantArgs) -> Result<()> {
-    let method: Method = a.method.parse().map_err(usage("--method"))?;
+    let method: Method = a.method.into();
     if a.input_col.is_none() && a.amplitude.is_none() {
         return Err(usage_msg(
             "give --input-col (the drive-voltage column) or --amplitude",

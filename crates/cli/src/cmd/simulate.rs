@@ -11,7 +11,7 @@ use piezogrip_plant::reference::THESIS_STEP;
 use piezogrip_plant::{Apparatus, PowerStageKind, Reference};
 use piezogrip_plot::{LinePlot, Panel, RefLine, Trace as PlotTrace};
 use piezogrip_sim::{
-    ControllerChoice, Scenario, ScenarioOptions, experiments as run_experiments, run_scenario,
+    ControllerChoice, ScenarioOptions, experiments as run_experiments, run_scenario,
 };
 use std::path::Path;
 
@@ -39,24 +39,52 @@ fn sim_error(e: piezogrip_sim::Error) -> CliError {
     }
 }
 
-fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
-    use piezogrip_firmware::units::Seconds;
-    let hz = finite("--sample-rate", a.sample_rate)?;
-    if hz <= 0.0 {
+/// `--sample-rate` checked in Hz against what the firmware accepts (its sample period between
+/// `MIN_SAMPLE_PERIOD` and `MAX_SAMPLE_PERIOD`) and what the simulator can step (a period that
+/// is a whole number of the apparatus's integration steps).
+fn sample_rate(hz: f64, apparatus: &Apparatus) -> Result<f64> {
+    use piezogrip_firmware::controller::{MAX_SAMPLE_PERIOD, MIN_SAMPLE_PERIOD};
+    let hz = finite("--sample-rate", hz)?;
+    let lo = 1.0 / f64::from(MAX_SAMPLE_PERIOD);
+    let dt = apparatus.simulation.dt;
+    let hi = (1.0 / f64::from(MIN_SAMPLE_PERIOD)).min(1.0 / dt);
+    if !(lo..=hi).contains(&hz) {
         return Err(crate::error::usage_msg(format!(
-            "--sample-rate {hz}: expected > 0 Hz"
+            "--sample-rate {}: expected {} to {} Hz (the simulator steps every {} s)",
+            crate::args::num(hz),
+            crate::args::num(lo),
+            crate::args::num(hi),
+            crate::args::num(dt)
         )));
     }
+    let steps = 1.0 / (hz * dt);
+    if (steps - steps.round()).abs() > 1e-3 {
+        let (a, b) = (steps.floor().max(1.0), steps.ceil());
+        return Err(crate::error::usage_msg(format!(
+            "--sample-rate {}: its period must be a whole number of the simulator's {} s steps; \
+             the nearest rates are {} and {} Hz",
+            crate::args::num(hz),
+            crate::args::num(dt),
+            crate::args::num(1.0 / (b * dt)),
+            crate::args::num(1.0 / (a * dt))
+        )));
+    }
+    Ok(hz)
+}
+
+fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
+    use piezogrip_firmware::units::Seconds;
+    let hz = sample_rate(a.sample_rate, &apparatus)?;
     let mut opts = piezogrip_sim::sil::GraspOptions {
-        target: finite("--target", a.target)?,
+        target: finite("--target", a.target.unwrap_or(2.7))?,
         seed: a.seed,
         ..Default::default()
     };
-    opts.controller.law = match a.loop_kind {
-        crate::args::LoopFlag::Fig1 => piezogrip_firmware::Law::Fig1,
-        crate::args::LoopFlag::Fig23 => piezogrip_firmware::Law::Fig23,
+    opts.controller.law = match a.loop_kind.kind {
+        piezogrip_thesis::LoopKind::Fig1 => piezogrip_firmware::Law::Fig1,
+        piezogrip_thesis::LoopKind::Fig23 => piezogrip_firmware::Law::Fig23,
     };
-    opts.controller.sample_period = Seconds((1.0 / hz) as f32);
+    opts.controller = opts.controller.at_sample_period(Seconds((1.0 / hz) as f32));
     if let Some(k) = a.gain {
         opts.controller.gain = finite("--gain", k)? as f32;
     }
@@ -124,7 +152,7 @@ fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
 }
 
 pub fn digital(a: DigitalArgs) -> Result<()> {
-    let apparatus = load_apparatus(a.apparatus.as_deref())?;
+    let apparatus = load_apparatus(a.apparatus.path.as_deref())?;
     let rates: Vec<f64> = a
         .rates
         .split(',')
@@ -226,41 +254,55 @@ pub fn digital(a: DigitalArgs) -> Result<()> {
     Sink::new(a.output.out, a.output.force).emit(&text)
 }
 
-pub fn simulate(a: SimulateArgs) -> Result<()> {
-    let apparatus = load_apparatus(a.apparatus.as_deref())?;
-    if a.scenario == "grasp" {
-        return grasp_cmd(a, apparatus);
-    }
-    let scenario = Scenario::parse(&a.scenario).map_err(usage("--scenario"))?;
-    for (flag, given, wants) in [
-        ("--volts", a.volts.is_some(), Scenario::OpenLoopStep),
-        ("--gap", a.gap.is_some(), Scenario::Impact),
-        ("--setpoint", a.setpoint.is_some(), Scenario::Impact),
-        ("--reference", a.reference.is_some(), Scenario::ForceStep),
-        ("--ramp", a.ramp.is_some(), Scenario::ForceStep),
-    ] {
-        if given && scenario != wants {
+/// Refuses a flag the chosen scenario would silently ignore.
+fn check_scenario_flags(a: &SimulateArgs) -> Result<()> {
+    use crate::args::ScenarioFlag as S;
+    let given: [(&str, bool, &[S]); 8] = [
+        ("--volts", a.volts.is_some(), &[S::OpenLoopStep]),
+        ("--gap", a.gap.is_some(), &[S::Impact, S::Grasp]),
+        ("--setpoint", a.setpoint.is_some(), &[S::Impact]),
+        ("--reference", a.reference.is_some(), &[S::ForceStep]),
+        ("--ramp", a.ramp.is_some(), &[S::ForceStep]),
+        ("--target", a.target.is_some(), &[S::Grasp]),
+        (
+            "--power-stage",
+            a.power_stage.is_some(),
+            &[S::DcResponse, S::OpenLoopStep, S::ForceStep, S::Impact],
+        ),
+        (
+            "--controller",
+            a.controller.is_some(),
+            &[S::OpenLoopStep, S::ForceStep, S::Impact],
+        ),
+    ];
+    for (flag, present, wants) in given {
+        if present && !wants.contains(&a.scenario) {
+            let names: Vec<&str> = wants.iter().map(|w| w.name()).collect();
             return Err(crate::error::usage_msg(format!(
                 "{flag} applies to --scenario {} only, not {}",
-                wants.name(),
-                scenario.name()
+                names.join(" or "),
+                a.scenario.name()
             )));
         }
     }
+    Ok(())
+}
+
+pub fn simulate(a: SimulateArgs) -> Result<()> {
+    let apparatus = load_apparatus(a.apparatus.path.as_deref())?;
+    check_scenario_flags(&a)?;
+    let Some(scenario) = a.scenario.scenario() else {
+        return grasp_cmd(a, apparatus);
+    };
     let opt = |flag: &str, v: Option<f64>| -> Result<Option<f64>> {
         v.map(|x| finite(flag, x)).transpose()
     };
-    let controller = match a.controller {
+    let controller = match a.controller.unwrap_or(ControllerFlag::Analog) {
         ControllerFlag::Analog => ControllerChoice::Analog {
             law: a.loop_kind.into(),
         },
         ControllerFlag::Digital => {
-            let hz = finite("--sample-rate", a.sample_rate)?;
-            if hz <= 0.0 {
-                return Err(crate::error::usage_msg(format!(
-                    "--sample-rate {hz}: expected > 0 Hz"
-                )));
-            }
+            let hz = sample_rate(a.sample_rate, &apparatus)?;
             ControllerChoice::Firmware {
                 law: a.loop_kind.into(),
                 sample_period: 1.0 / hz,
@@ -389,7 +431,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
 }
 
 pub fn experiments(a: ExperimentsArgs) -> Result<()> {
-    let apparatus = load_apparatus(a.apparatus.as_deref())?;
+    let apparatus = load_apparatus(a.apparatus.path.as_deref())?;
     let claims = run_experiments(&apparatus).map_err(sim_error)?;
     let text = match a.output.format {
         Format::Json => json(&claims)?,

@@ -4,7 +4,7 @@ use crate::args::{
     ApparatusModelArgs, ModelFlag, ObjectiveFlag, SweepArgs, TestFlag, TuneArgs, finite, range2,
     range3,
 };
-use crate::error::{CliError, Result, usage};
+use crate::error::{CliError, Result, usage, usage_msg};
 use crate::output::{Format, Sink, json, write_atomic};
 use piezogrip_tune::{
     ApparatusEval, Constraint, Distribution, Error as TuneError, GainBox, Linear, Metrics,
@@ -71,7 +71,7 @@ fn problem(a: &TuneArgs) -> Result<Problem> {
 
 /// The apparatus evaluator the flags describe.
 fn rig(p: &Problem, r: &ApparatusModelArgs, seed: u64) -> Result<ApparatusEval> {
-    let app = crate::cmd::simulate::load_apparatus(r.apparatus.as_deref())?;
+    let app = crate::cmd::simulate::load_apparatus(r.apparatus.path.as_deref())?;
     let (test, default_t) = match r.test {
         TestFlag::ForceStep => (Test::ForceStep, 2.0),
         TestFlag::Impact => (Test::Impact, 1.0),
@@ -158,13 +158,33 @@ fn robust_json(o: &RobustOutcome, u: &Uncertainty, confidence: f64) -> serde_jso
 }
 
 fn robust(a: &TuneArgs, p: Problem, samples: usize) -> Result<()> {
+    // Checked here in the user's units (%), before the library sees fractions.
+    let spread = finite("--spread", a.spread)?;
+    if !(0.0..=90.0).contains(&spread) {
+        return Err(usage_msg(format!(
+            "--spread {}: expected a spread in [0, 90] %",
+            crate::args::num(spread)
+        )));
+    }
+    if !(1..=100_000).contains(&samples) {
+        return Err(usage_msg(format!(
+            "--robust {samples}: expected 1 to 100,000 samples"
+        )));
+    }
+    let confidence = finite("--confidence", a.confidence)?;
+    if !(confidence > 0.0 && confidence <= 100.0) {
+        return Err(usage_msg(format!(
+            "--confidence {}: expected a share in (0, 100] %",
+            crate::args::num(confidence)
+        )));
+    }
+    let confidence = confidence / 100.0;
     let uncertainty = Uncertainty {
-        spread: finite("--spread", a.spread)? / 100.0,
+        spread: spread / 100.0,
         samples,
         seed: a.seed,
     };
     uncertainty.validate().map_err(usage("--robust/--spread"))?;
-    let confidence = finite("--confidence", a.confidence)? / 100.0;
     let rp = RobustProblem {
         nominal: p,
         uncertainty,
