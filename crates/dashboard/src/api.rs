@@ -271,7 +271,7 @@ async fn step_svg(RawQuery(q): RawQuery) -> Response {
             let p = params(&q, &with_loop(&["t_end"]))?;
             let s = step_analysis(&p)?;
             let (t, y) = samples(&s, PLOT_POINTS)?;
-            let figure = piezogrip_report::plots::step(
+            let figure = piezogrip_plot::presets::step(
                 &format!("Closed-loop step response ({})", figure_name(s.fl.kind)),
                 &format!("K = {}, ℓ = {}", s.fl.gain, s.fl.rate_gain),
                 t,
@@ -375,7 +375,7 @@ async fn rlocus_svg(RawQuery(q): RawQuery) -> Response {
                 .iter()
                 .map(|b| b.iter().filter(|z| z.re.is_finite()).map(pair).collect())
                 .collect();
-            let mut figure = piezogrip_report::plots::locus(
+            let mut figure = piezogrip_plot::presets::locus(
                 &format!(
                     "Root locus against K — ℓ = {} ({})",
                     d.fl.rate_gain,

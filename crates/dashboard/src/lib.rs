@@ -22,7 +22,7 @@
 //! - **Computes no control math.** Closed loops, poles, step metrics, loci, margins, critical
 //!   gains, simulations, tuning and the claims all come from `piezogrip-thesis`, `-lti`, `-sim`,
 //!   `-tune` and `-reproduce`; figures are drawn by `piezogrip-plot` (through
-//!   `piezogrip_report::plots` where it fits). The crate only validates, chooses what to show
+//!   `piezogrip_plot::presets` where it fits). The crate only validates, chooses what to show
 //!   (time grids for plots, the zoom of the locus, thinning a long trace for drawing) and
 //!   serialises.
 //! - **Every input is validated** ([`params`]): each parameter is finite and in range,

@@ -75,6 +75,7 @@ mod histogram;
 mod layout;
 mod line;
 mod locus;
+pub mod presets;
 mod scene;
 mod style;
 

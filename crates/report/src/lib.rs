@@ -12,7 +12,6 @@ pub mod document;
 pub mod error;
 pub mod html;
 pub mod linear;
-pub mod plots;
 
 pub use document::document;
 pub use error::{Error, Result};

@@ -69,7 +69,7 @@ pub fn step(a: StepArgs) -> Result<()> {
     let dom = dominant_pair(poles);
     if let Some(path) = &a.plot.plot {
         let y = model.sample(grid.dt(), grid.len());
-        let fig = piezogrip_report::plots::step(
+        let fig = piezogrip_plot::presets::step(
             &format!("Closed-loop step response ({})", fl.kind.name()),
             &format!("K = {}, ℓ = {}", fl.gain, fl.rate_gain),
             grid.times(),
@@ -305,7 +305,7 @@ pub fn rlocus(a: RlocusArgs) -> Result<()> {
             .iter()
             .map(|b| b.iter().filter(|z| z.re.is_finite()).map(p2).collect())
             .collect();
-        let fig = piezogrip_report::plots::locus(
+        let fig = piezogrip_plot::presets::locus(
             &format!(
                 "Root locus against K, ℓ = {} ({})",
                 a.rate_gain,

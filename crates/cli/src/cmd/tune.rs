@@ -449,7 +449,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
                     .collect()
             })
             .collect();
-        let fig = piezogrip_report::plots::sweep(
+        let fig = piezogrip_plot::presets::sweep(
             "Rise time where the step has no overshoot",
             "Rise time 10–90 % (ms)",
             ks.clone(),

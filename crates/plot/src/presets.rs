@@ -1,8 +1,7 @@
-//! Figures for the commands' `--plot FILE` flags, from data the command already computed.
+//! Ready-made figures for the commands' `--plot FILE` flags and the dashboard, from data the caller
+//! already computed (this module, like the crate, computes no control math).
 
-use piezogrip_plot::{
-    Band, Figure, HeatMap, LinePlot, LineStyle, Locus, Panel, RootLocusPlot, Trace,
-};
+use crate::{Band, Figure, HeatMap, LinePlot, LineStyle, Locus, Panel, RootLocusPlot, Trace};
 
 /// A unit-step response with its final value and ±2 % band.
 pub fn step(title: &str, label: &str, t: Vec<f64>, y: Vec<f64>, final_value: f64) -> Figure {
