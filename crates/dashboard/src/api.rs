@@ -590,10 +590,10 @@ fn sim_error(r: &SimRequest) -> impl Fn(piezogrip_sim::Error) -> Error + '_ {
                 allowed,
             )
         }
-        piezogrip_sim::Error::Firmware(msg) => Error::bad(
+        piezogrip_sim::Error::Firmware(e) => Error::bad(
             "controller",
             "firmware",
-            msg,
+            e.to_string(),
             "gains and a sample rate the firmware's controller accepts",
         ),
         piezogrip_sim::Error::UnknownScenario(name) => {

@@ -199,7 +199,7 @@ impl Firmware {
             });
         }
         let mut ctl =
-            ForceController::try_new(config).map_err(|e| Error::Firmware(e.to_string()))?;
+            ForceController::try_new(config)?;
         let setpoint = initial_reference / v_per_n;
         ctl.preset_setpoint(Newtons(setpoint as f32));
         Ok(Self {

@@ -9,9 +9,9 @@ pub enum Error {
     /// A linear-model computation failed.
     #[error("linear model: {0}")]
     Lti(#[from] piezogrip_lti::Error),
-    /// The firmware rejected its configuration (the message names the parameter).
+    /// The firmware rejected its configuration (the error names the parameter).
     #[error("firmware configuration: {0}")]
-    Firmware(String),
+    Firmware(#[from] piezogrip_firmware::Error),
     /// A run option is out of range.
     #[error("{parameter} = {value} is out of range: allowed {allowed}")]
     InvalidOption {

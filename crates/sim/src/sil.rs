@@ -312,9 +312,9 @@ pub fn grasp(apparatus: &Apparatus, opts: &GraspOptions) -> Result<GraspRun> {
         approach_duty: opts.approach_duty,
         ..GraspConfig::default()
     };
-    let mut g = Grasp::try_new(config).map_err(|e| Error::Firmware(e.to_string()))?;
+    let mut g = Grasp::try_new(config)?;
     g.start(Newtons(opts.target as f32))
-        .map_err(|e| Error::Firmware(e.to_string()))?;
+        ?;
     let mut block = GraspBlock {
         grasp: g,
         every: every as u64,
