@@ -176,6 +176,9 @@ pub struct SimulateArgs {
     /// Noise seed.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
+    /// Run even when the estimated memory or time passes the limits (2 GiB, 10 min).
+    #[arg(long)]
+    pub allow_large: bool,
     /// Output.
     #[command(flatten)]
     pub output: OutputArgs,
@@ -765,6 +768,9 @@ pub struct SweepArgs {
     /// The apparatus evaluation.
     #[command(flatten)]
     pub rig: ApparatusModelArgs,
+    /// Run even when the estimated memory or time passes the limits (2 GiB, 10 min).
+    #[arg(long)]
+    pub allow_large: bool,
     /// The CSV file to write (atomically).
     #[arg(long, value_name = "FILE.csv")]
     pub out: PathBuf,

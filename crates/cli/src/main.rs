@@ -8,6 +8,7 @@
 
 mod args;
 mod cmd;
+mod cost;
 mod error;
 mod input;
 mod output;

@@ -380,3 +380,38 @@ fn a_low_sample_rate_runs_with_the_derivative_filter_lowered() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn heavy_runs_are_refused_with_their_cost_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["simulate", "--scenario", "force-step", "--t-end", "10000"],
+        vec!["simulate", "--scenario", "dc-response", "--t-end", "1000"],
+        vec![
+            "sweep",
+            "--gain",
+            "1:1000:10000",
+            "--rate-gain",
+            "0:80:10000",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    ];
+    for args in &cases {
+        let t0 = std::time::Instant::now();
+        let (code, err) = fails(args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains("--allow-large") && err.contains("GiB"),
+            "{err}"
+        );
+        // Refused from the estimate, not after trying: well under the run's own time.
+        assert!(
+            t0.elapsed().as_secs() < 20,
+            "{args:?} took {:?}",
+            t0.elapsed()
+        );
+    }
+    assert!(!out.exists());
+}

@@ -198,8 +198,7 @@ impl Firmware {
                 allowed: format!("a whole multiple of simulation.dt = {dt} s"),
             });
         }
-        let mut ctl =
-            ForceController::try_new(config)?;
+        let mut ctl = ForceController::try_new(config)?;
         let setpoint = initial_reference / v_per_n;
         ctl.preset_setpoint(Newtons(setpoint as f32));
         Ok(Self {

@@ -313,8 +313,7 @@ pub fn grasp(apparatus: &Apparatus, opts: &GraspOptions) -> Result<GraspRun> {
         ..GraspConfig::default()
     };
     let mut g = Grasp::try_new(config)?;
-    g.start(Newtons(opts.target as f32))
-        ?;
+    g.start(Newtons(opts.target as f32))?;
     let mut block = GraspBlock {
         grasp: g,
         every: every as u64,

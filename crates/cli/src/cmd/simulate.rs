@@ -254,6 +254,38 @@ pub fn digital(a: DigitalArgs) -> Result<()> {
     Sink::new(a.output.out, a.output.force).emit(&text)
 }
 
+/// Refuses a run whose trace or duration would be out of proportion (see [`crate::cost`]).
+fn check_cost(a: &SimulateArgs, apparatus: &Apparatus) -> Result<()> {
+    let Some(t) = a.t_end else {
+        return Ok(()); // the scenarios' own durations are seconds long
+    };
+    let t = finite("--t-end", t)?;
+    if t <= 0.0 {
+        return Err(crate::error::usage_msg(format!(
+            "--t-end {}: expected a duration > 0 s",
+            crate::args::num(t)
+        )));
+    }
+    // dc-response: --t-end is the dwell per level, both directions.
+    let total = match a.scenario.scenario() {
+        Some(piezogrip_sim::Scenario::DcResponse) => {
+            t * 2.0 * piezogrip_sim::scenarios::dc_levels().len() as f64
+        }
+        _ => t,
+    };
+    let s = &apparatus.simulation;
+    crate::cost::check(
+        &format!(
+            "simulate --t-end {} ({} s of apparatus time at dt = {} s)",
+            crate::args::num(t),
+            crate::args::num(total),
+            crate::args::num(s.dt)
+        ),
+        crate::cost::simulation(total, s.dt, s.record_interval),
+        a.allow_large,
+    )
+}
+
 /// Refuses a flag the chosen scenario would silently ignore.
 fn check_scenario_flags(a: &SimulateArgs) -> Result<()> {
     use crate::args::ScenarioFlag as S;
@@ -291,6 +323,7 @@ fn check_scenario_flags(a: &SimulateArgs) -> Result<()> {
 pub fn simulate(a: SimulateArgs) -> Result<()> {
     let apparatus = load_apparatus(a.apparatus.path.as_deref())?;
     check_scenario_flags(&a)?;
+    check_cost(&a, &apparatus)?;
     let Some(scenario) = a.scenario.scenario() else {
         return grasp_cmd(a, apparatus);
     };

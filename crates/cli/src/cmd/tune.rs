@@ -365,6 +365,11 @@ pub fn tune(a: TuneArgs) -> Result<()> {
     Sink::new(a.output.out, a.output.force).emit(&text)
 }
 
+/// Threads the sweep runs on (rayon's pool).
+fn rayon_threads() -> f64 {
+    std::thread::available_parallelism().map_or(1.0, |n| n.get() as f64)
+}
+
 pub fn sweep(a: SweepArgs) -> Result<()> {
     let (plant, rate_sensor) = a.models.models()?;
     let ks = range3("--gain", &a.gain)?
@@ -376,12 +381,27 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     if ks.iter().any(|&k| k <= 0.0) {
         return Err(crate::error::usage_msg("--gain: every K must be > 0"));
     }
-    if !a.force && a.out.exists() {
-        return Err(crate::error::usage_msg(format!(
-            "{} already exists (pass --force to replace it)",
-            a.out.display()
-        )));
-    }
+    let points = ks.len() as f64 * ls.len() as f64;
+    let per_point = match a.model {
+        ModelFlag::Linear => crate::cost::LINEAR_POINT_SECONDS,
+        ModelFlag::Apparatus => {
+            let run = a.rig.run_time.unwrap_or(2.0).max(0.0);
+            run / 2e-5 * crate::cost::SIM_STEP_SECONDS
+        }
+    };
+    crate::cost::check(
+        &format!(
+            "sweep --gain {} --rate-gain {} ({} points)",
+            a.gain,
+            a.rate_gain,
+            crate::args::num(points)
+        ),
+        crate::cost::Cost {
+            bytes: points * crate::cost::SWEEP_ROW_BYTES,
+            seconds: points * per_point / rayon_threads(),
+        },
+        a.allow_large,
+    )?;
     let p = Problem {
         plant,
         rate_sensor,
