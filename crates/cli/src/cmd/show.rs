@@ -9,12 +9,33 @@ use piezogrip_report::{FigureOptions, figures};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-/// A progress bar on standard error when it is a terminal, hidden otherwise.
+/// A progress bar on standard error when it is a terminal; otherwise (a log, CI) a line on
+/// standard error every [`LOG_EVERY`] while the work lasts, so a long run is never silent.
 pub fn progress(len: u64, what: &str) -> ProgressBar {
     let pb = if std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr())
     } else {
-        ProgressBar::hidden()
+        let pb = ProgressBar::hidden();
+        pb.set_length(len);
+        let watch = pb.downgrade();
+        let what = what.to_string();
+        std::thread::spawn(move || {
+            let start = std::time::Instant::now();
+            loop {
+                std::thread::sleep(LOG_EVERY);
+                let Some(pb) = watch.upgrade() else { break };
+                if pb.is_finished() {
+                    break;
+                }
+                crate::output::note(format_args!(
+                    "{what}: {}/{} after {:.0} s",
+                    pb.position(),
+                    pb.length().unwrap_or(0),
+                    start.elapsed().as_secs_f64()
+                ));
+            }
+        });
+        pb
     };
     pb.set_style(
         ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} {elapsed}")
@@ -23,6 +44,9 @@ pub fn progress(len: u64, what: &str) -> ProgressBar {
     pb.set_message(what.to_string());
     pb
 }
+
+/// How often progress is logged when standard error is not a terminal.
+pub const LOG_EVERY: std::time::Duration = std::time::Duration::from_secs(5);
 
 /// Draws `figure` into `path` (format from the extension), atomically.
 pub fn plot_to(path: &Path, figure: &Figure, overwrite: bool) -> Result<()> {
