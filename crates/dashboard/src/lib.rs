@@ -112,7 +112,14 @@ pub async fn serve(port: u16) -> Result<()> {
         addr,
         reason: e.to_string(),
     })?;
-    println!("piezogrip dashboard: http://{bound}/ (Ctrl-C to stop)");
+    // Not `println!`, which panics when standard output is a closed pipe (`dashboard | true`):
+    // the address is a courtesy, the server runs either way.
+    {
+        use std::io::Write;
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(out, "piezogrip dashboard: http://{bound}/ (Ctrl-C to stop)");
+        let _ = out.flush();
+    }
     axum::serve(listener, app())
         .with_graceful_shutdown(async {
             // If the signal handler cannot be installed, serve until killed.

@@ -2,11 +2,12 @@
 //! Chromium loading the page, and the DOM it ends with (`--dump-dom`), which holds what the
 //! page's JavaScript fetched and rendered.
 //!
-//! Gated: it runs only with `PIEZOGRIP_BROWSER_TESTS=1` (CI installs `chromium` and sets it);
-//! otherwise it prints a "skipped" line and passes. `PIEZOGRIP_CHROMIUM` overrides the browser
-//! path (default `/usr/bin/chromium`).
+//! Gated: the tests run only when the crate was built with `PIEZOGRIP_BROWSER_TESTS=1` in the
+//! environment (CI installs `chromium` and sets it; `build.rs` turns it into the
+//! `piezogrip_browser_tests` cfg); otherwise the harness reports them as *ignored*, not passed.
+//! `PIEZOGRIP_CHROMIUM` overrides the browser path (default `/usr/bin/chromium`).
 
-use std::io::{Read, Write};
+use std::io::Read;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -91,21 +92,12 @@ fn opening_tag(html: &str) -> &str {
     &html[..html.find('>').unwrap() + 1]
 }
 
-/// Says so on the terminal: written to stderr directly, not through `eprintln!`, which the test
-/// harness captures for passing tests.
-fn skip() {
-    let _ = writeln!(
-        std::io::stderr(),
-        "skipped: set PIEZOGRIP_BROWSER_TESTS=1 to run the headless-Chromium tests (needs /usr/bin/chromium)"
-    );
-}
-
 #[test]
+#[cfg_attr(
+    not(piezogrip_browser_tests),
+    ignore = "set PIEZOGRIP_BROWSER_TESTS=1 (and install chromium) to run the browser tests"
+)]
 fn page_renders_its_views_in_headless_chromium() {
-    if std::env::var("PIEZOGRIP_BROWSER_TESTS").as_deref() != Ok("1") {
-        skip();
-        return;
-    }
     // §4.1 Test 1a: K = 300, ℓ = 0, read by the page from its URL.
     let dom = dump_dom("/?gain=300&rate_gain=0&loop=fig1");
 
@@ -163,11 +155,11 @@ fn page_renders_its_views_in_headless_chromium() {
 }
 
 #[test]
+#[cfg_attr(
+    not(piezogrip_browser_tests),
+    ignore = "set PIEZOGRIP_BROWSER_TESTS=1 (and install chromium) to run the browser tests"
+)]
 fn page_shows_the_servers_error_for_an_unstable_loop() {
-    if std::env::var("PIEZOGRIP_BROWSER_TESTS").as_deref() != Ok("1") {
-        skip();
-        return;
-    }
     let dom = dump_dom("/?gain=1500&rate_gain=0");
     let error = element(&dom, "step-error", "</p>");
     assert!(!opening_tag(error).contains("hidden"), "{error}");
