@@ -616,6 +616,13 @@ pub struct RlocusArgs {
         allow_hyphen_values = true
     )]
     pub gains: String,
+    /// Real-axis range of the plot, FROM:TO (1/s). Default: framed on the plant's own poles and
+    /// zeros and the dominant closed-loop pair.
+    #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
+    pub xlim: Option<String>,
+    /// Imaginary-axis range of the plot, FROM:TO (rad/s). Default as --xlim.
+    #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
+    pub ylim: Option<String>,
     /// Output.
     #[command(flatten)]
     pub output: OutputArgs,

@@ -174,3 +174,68 @@ fn fitted_model_file_is_accepted_as_plant() {
     let b = json(&["step", "--gain", "300", "--format", "json"]);
     assert_eq!(a["step_info"], b["step_info"]);
 }
+
+#[test]
+fn rlocus_reports_only_features_inside_the_gain_range() {
+    // With ℓ = 25 the locus has a breakaway at K ≈ 1.2e20 far outside any sensible range; only
+    // the points the asked gains reach are listed.
+    let v = common::json(&[
+        "rlocus",
+        "--rate-gain",
+        "25",
+        "--gains",
+        "0:2000:401",
+        "--format",
+        "json",
+    ]);
+    let f = &v["features"];
+    for b in f["breakaway"].as_array().unwrap() {
+        let k = b["gain"].as_f64().unwrap();
+        assert!((0.0..=2000.0).contains(&k), "breakaway at K = {k}");
+    }
+    for c in f["axis_crossings"].as_array().unwrap() {
+        let k = c["gain"].as_f64().unwrap();
+        assert!((0.0..=2000.0).contains(&k), "crossing at K = {k}");
+    }
+    // The ℓ = 0 locus of eq. (3) crosses the jω axis at the critical gain 1192.4 (Routh), inside
+    // 0..2000 and so listed; outside 0..1000 and so not.
+    let v = common::json(&["rlocus", "--gains", "0:2000:401", "--format", "json"]);
+    assert!(
+        v["features"]["axis_crossings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|c| { (c["gain"].as_f64().unwrap() - 1192.35).abs() < 0.5 })
+    );
+    let v = common::json(&["rlocus", "--gains", "0:1000:201", "--format", "json"]);
+    assert!(
+        v["features"]["axis_crossings"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
+}
+
+#[test]
+fn rlocus_window_flags_need_a_plot_and_a_range() {
+    let (code, err) = common::fails(&["rlocus", "--xlim", "-200:20"]);
+    assert_eq!(code, 2, "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("l.svg");
+    let (code, err) =
+        common::fails(&["rlocus", "--xlim", "20:-200", "--plot", p.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    let o = common::run(&[
+        "rlocus",
+        "--rate-gain",
+        "25",
+        "--xlim",
+        "-200:20",
+        "--ylim",
+        "-150:150",
+        "--plot",
+        p.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read_to_string(&p).unwrap().contains("<svg"));
+}

@@ -405,10 +405,9 @@ async fn rlocus_svg(RawQuery(q): RawQuery) -> Response {
                     r = 1.0;
                 }
                 // For eq. (3) this is the window of the report's Fig. 26: −170…25 × ±130.
-                figure = plot
-                    .x_range(-1.7 * r, 0.25 * r)
-                    .y_range(-1.3 * r, 1.3 * r)
-                    .into();
+                let ((x0, x1), (y0, y1)) =
+                    piezogrip_plot::presets::locus_window(r).unwrap_or(((-1.7, 0.25), (-1.3, 1.3)));
+                figure = plot.x_range(x0, x1).y_range(y0, y1).into();
             }
             draw(&figure, Size::new(760, 500))
         })

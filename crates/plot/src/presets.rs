@@ -46,6 +46,17 @@ pub fn locus(
     p.into()
 }
 
+/// The window of a root-locus figure that frames what matters: a disc of radius `reach`
+/// (1/s) — the largest magnitude among the plant's own poles and zeros and the dominant closed-loop
+/// pair, chosen by the caller — drawn from −1.7·reach to 0.25·reach on the real axis and ±1.3·reach
+/// on the imaginary one. Far-away sensor poles and zeros (the PVDF's near −7000 ± 41800j, the
+/// rate-feedback zero near −10⁷) fall outside instead of squashing the picture. For eq. (3) this is
+/// the window of the report's Fig. 26. `None` for a reach that is not finite and positive.
+pub fn locus_window(reach: f64) -> Option<((f64, f64), (f64, f64))> {
+    (reach.is_finite() && reach > 0.0)
+        .then(|| ((-1.7 * reach, 0.25 * reach), (-1.3 * reach, 1.3 * reach)))
+}
+
 /// A heat map of a metric over (K, ℓ); NaN cells are infeasible.
 pub fn sweep(title: &str, z_label: &str, ks: Vec<f64>, ls: Vec<f64>, z: Vec<Vec<f64>>) -> Figure {
     HeatMap::new(title, ks, ls, z)

@@ -1,6 +1,6 @@
 //! `piezogrip step`, `margins` and `rlocus`: the linear analysis of a force loop.
 
-use crate::args::{MarginsArgs, RlocusArgs, StepArgs, finite, range3};
+use crate::args::{MarginsArgs, RlocusArgs, StepArgs, finite, range2, range3};
 use crate::error::{CliError, Result, failure, usage, usage_msg};
 use crate::output::{Format, Sink, json, table};
 use piezogrip_lti::{
@@ -297,13 +297,40 @@ pub fn rlocus(a: RlocusArgs) -> Result<()> {
     };
     let (pa, pb) = fl.locus_polys();
     let rl = root_locus(&pa, &pb, &gains).map_err(failure("root locus"))?;
-    let features = locus_features(&pa, &pb).map_err(failure("root-locus features"))?;
+    let mut features = locus_features(&pa, &pb).map_err(failure("root-locus features"))?;
+    // Only the breakaway points the asked gains reach (a point at K = 1e20 is not on this locus).
+    let (k_lo, k_hi) = (range.from.min(range.to), range.from.max(range.to));
+    features
+        .breakaway
+        .retain(|b| (k_lo..=k_hi).contains(&b.gain));
+    features
+        .axis_crossings
+        .retain(|c| (k_lo..=k_hi).contains(&c.gain));
+    let xlim = a.xlim.as_deref().map(|s| range2("--xlim", s)).transpose()?;
+    let ylim = a.ylim.as_deref().map(|s| range2("--ylim", s)).transpose()?;
     if let Some(path) = &a.plot.plot {
         let p2 = |z: &C64| (z.re, z.im);
         let branches = rl
             .branches
             .iter()
             .map(|b| b.iter().filter(|z| z.re.is_finite()).map(p2).collect())
+            .collect();
+        // Gain markers: the closed-loop poles at four gains spread over the range.
+        let n = rl.gains.len();
+        let markers = (1..=4)
+            .map(|i| (i * (n - 1)) / 4)
+            .filter(|&j| rl.gains[j] != 0.0)
+            .map(|j| {
+                (
+                    format!("K = {}", crate::args::num(rl.gains[j])),
+                    rl.branches
+                        .iter()
+                        .map(|b| b[j])
+                        .filter(|z| z.re.is_finite())
+                        .map(|z| p2(&z))
+                        .collect(),
+                )
+            })
             .collect();
         let fig = piezogrip_plot::presets::locus(
             &format!(
@@ -315,10 +342,39 @@ pub fn rlocus(a: RlocusArgs) -> Result<()> {
             branches,
             features.poles.iter().map(p2).collect(),
             features.zeros.iter().map(p2).collect(),
-            Vec::new(),
+            markers,
             None,
         );
+        // The default window frames the plant's own poles and zeros and the dominant pair at
+        // the top of the range, as the dashboard does.
+        let mut reach: f64 = fl
+            .plant
+            .poles()
+            .map_err(failure("plant poles"))?
+            .iter()
+            .chain(fl.plant.zeros().map_err(failure("plant zeros"))?.iter())
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
+        let top: Vec<C64> = rl.branches.iter().map(|b| b[n - 1]).collect();
+        if let Some(dom) = dominant_pair(&top) {
+            reach = reach.max(1.15 * dom.natural_frequency);
+        }
+        let window = piezogrip_plot::presets::locus_window(reach);
+        let fig = match fig {
+            piezogrip_plot::Figure::RootLocus(plot) => {
+                let (x, y) = match window {
+                    Some((x, y)) => (xlim.unwrap_or(x), ylim.unwrap_or(y)),
+                    None => (xlim.unwrap_or((-1.7, 0.25)), ylim.unwrap_or((-1.3, 1.3))),
+                };
+                plot.x_range(x.0, x.1).y_range(y.0, y.1).into()
+            }
+            other => other,
+        };
         crate::cmd::show::plot_to(path, &fig, a.output.force)?;
+    } else if a.xlim.is_some() || a.ylim.is_some() {
+        return Err(usage_msg(
+            "--xlim and --ylim shape the --plot figure: give --plot too",
+        ));
     }
     let text = match a.output.format {
         Format::Json => json(&json!({
