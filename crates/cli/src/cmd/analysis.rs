@@ -195,7 +195,29 @@ fn routh_text(t: &piezogrip_lti::RouthTable) -> String {
         t.sign_changes
     ));
     for e in &t.events {
-        s.push_str(&format!("special case: {e:?}\n"));
+        let line = match e {
+            piezogrip_lti::RouthEvent::EpsilonSubstituted { power } => format!(
+                "special case: the first element of row s^{power} was zero and was replaced by ε"
+            ),
+            piezogrip_lti::RouthEvent::ZeroRow { power, auxiliary } => format!(
+                "special case: row s^{power} vanished (roots symmetric about the origin); it was \
+                 replaced by the derivative of the auxiliary polynomial {}",
+                auxiliary
+                    .iter()
+                    .enumerate()
+                    .rev()
+                    .filter(|(_, c)| **c != 0.0)
+                    .map(|(i, c)| match i {
+                        0 => crate::args::num(*c),
+                        1 => format!("{}·s", crate::args::num(*c)),
+                        _ => format!("{}·s^{i}", crate::args::num(*c)),
+                    })
+                    .collect::<Vec<_>>()
+                    .join(" + ")
+            ),
+        };
+        s.push_str(&line);
+        s.push('\n');
     }
     s
 }
