@@ -52,10 +52,38 @@ impl Electronics {
         check::non_negative(p, "offset_reference", self.offset_reference, 5.0, "V")?;
         Ok(())
     }
+}
 
-    /// Clamps an op-amp output to the rails.
+/// The signal electronics in motion (memoryless): the offset circuit and the op-amp rails.
+#[derive(Debug, Clone)]
+pub(crate) struct Signals {
+    /// Offset-circuit gain, V/V.
+    offset_gain: f64,
+    /// Voltage it subtracts first, V.
+    offset_reference: f64,
+    /// Op-amp saturation, V.
+    rail: f64,
+}
+
+impl Signals {
+    /// For `electronics`.
+    pub(crate) fn new(electronics: &Electronics) -> Self {
+        Self {
+            offset_gain: electronics.offset_gain,
+            offset_reference: electronics.offset_reference,
+            rail: electronics.op_amp_rail,
+        }
+    }
+
+    /// The force signal at the adder for the gauge output `gauge_volts` (Fig. 13), V.
     #[inline]
-    pub fn rail(&self, v: f64) -> f64 {
-        v.clamp(-self.op_amp_rail, self.op_amp_rail)
+    pub(crate) fn force_signal(&self, gauge_volts: f64) -> f64 {
+        (self.offset_gain * (gauge_volts - self.offset_reference)).clamp(-self.rail, self.rail)
+    }
+
+    /// An op-amp output `v` (V) clamped to the rails, V.
+    #[inline]
+    pub(crate) fn rail(&self, v: f64) -> f64 {
+        v.clamp(-self.rail, self.rail)
     }
 }

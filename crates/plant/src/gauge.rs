@@ -5,6 +5,8 @@
 //! then makes the force signal at the adder, `offset_gain · (v − 2.5 V)` = 22 mV/N.
 
 use crate::error::{Result, check};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 /// Strain-gauge parameters.
@@ -42,5 +44,58 @@ impl StrainGauge {
         check::positive(p, "bandwidth", self.bandwidth, 1e6, "Hz")?;
         check::non_negative(p, "noise_rms", self.noise_rms, 0.1, "V")?;
         Ok(())
+    }
+}
+
+/// The gauge in motion: its low-pass (advanced exactly) and the noise sample held on the noise
+/// clock.
+#[derive(Debug, Clone)]
+pub(crate) struct Gauge {
+    /// `e^{−2π·bandwidth·dt}` of the low-pass, dimensionless.
+    decay: f64,
+    /// Output at zero force, V.
+    bias: f64,
+    /// Gauge factor, V/N.
+    sensitivity: f64,
+    /// Output noise, V rms per noise sample.
+    noise_rms: f64,
+    /// The force through the low-pass, N.
+    pub(crate) filtered: f64,
+    /// The present noise sample, V.
+    noise: f64,
+}
+
+impl Gauge {
+    /// Settled at `force` (N), for the step `dt` (s).
+    pub(crate) fn new(gauge: &StrainGauge, dt: f64, force: f64) -> Self {
+        Self {
+            decay: (-gauge.bandwidth * core::f64::consts::TAU * dt).exp(),
+            bias: gauge.bias,
+            sensitivity: gauge.sensitivity,
+            noise_rms: gauge.noise_rms,
+            filtered: force,
+            noise: 0.0,
+        }
+    }
+
+    /// The noiseless output for the present filtered force, V.
+    pub(crate) fn settled_volts(&self) -> f64 {
+        self.bias + self.sensitivity * self.filtered
+    }
+
+    /// Draws the next noise sample (a tick of the noise clock).
+    #[inline]
+    pub(crate) fn draw_noise(&mut self, rng: &mut ChaCha8Rng) {
+        if self.noise_rms > 0.0 {
+            let z: f64 = StandardNormal.sample(rng);
+            self.noise = self.noise_rms * z;
+        }
+    }
+
+    /// Advances the low-pass one step to the contact force `force` (N); returns the output, V.
+    #[inline]
+    pub(crate) fn step(&mut self, force: f64) -> f64 {
+        self.filtered = force + (self.filtered - force) * self.decay;
+        self.bias + self.sensitivity * self.filtered + self.noise
     }
 }

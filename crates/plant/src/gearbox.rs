@@ -39,6 +39,7 @@
 //! leave the drive's closing flank (rebound, contact loss) without the self-locking drive moving.
 
 use crate::error::{Result, check};
+use crate::motor::Motor;
 use serde::{Deserialize, Serialize};
 
 /// Gearbox parameters.
@@ -142,5 +143,132 @@ impl Gearbox {
             "in [coulomb_torque, 1] N·m",
         )?;
         Ok(())
+    }
+}
+
+/// Where the jaw tip sits against the drive's two flanks, jaw-tip metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Flanks {
+    /// How far the closing flank has advanced past the jaw tip, m (> 0: pushing it closed).
+    pub(crate) closing: f64,
+    /// How far the jaw tip is past the opening flank, m (> 0: pulled open).
+    pub(crate) opening: f64,
+    /// Speed of the drive's output at the jaw tip, m/s.
+    pub(crate) speed: f64,
+}
+
+/// The motor rotor and the self-locking gear in motion: the stick–slip (Karnopp) friction law
+/// whose thresholds grow with the load, and the backlash between the drive's flanks.
+#[derive(Debug, Clone)]
+pub(crate) struct GearTrain {
+    /// Jaw-tip travel per motor radian n (output lever / ratio), m/rad.
+    n: f64,
+    /// Backlash at the jaw tip (output backlash × lever), m.
+    backlash: f64,
+    /// 1 / rotor inertia, 1/(kg·m²).
+    inv_j: f64,
+    /// Viscous loss at the motor shaft, N·m·s/rad.
+    b: f64,
+    /// Forward efficiency running, dimensionless.
+    eta_run: f64,
+    /// Forward efficiency creeping, dimensionless.
+    eta_creep: f64,
+    /// Speed halfway from creep to running efficiency, rad/s.
+    stribeck: f64,
+    /// `1/η − 1` when the efficiency does not depend on speed, dimensionless.
+    kappa_const: Option<f64>,
+    /// `1/η_s − 1` at break-away, dimensionless.
+    kappa_s: f64,
+    /// Load-independent sliding friction, N·m.
+    tau_c: f64,
+    /// Load-independent break-away friction, N·m.
+    tau_s: f64,
+    /// Whether the load torque reaches the motor.
+    load_on_motor: bool,
+    /// Motor angle, rad (positive closes).
+    pub(crate) theta: f64,
+    /// Motor speed, rad/s.
+    pub(crate) omega: f64,
+    /// Whether the gear is stuck (static friction holds).
+    stuck: bool,
+}
+
+impl GearTrain {
+    /// At rest and stuck at motor angle `theta` (rad).
+    pub(crate) fn new(gearbox: &Gearbox, motor: &Motor, output_lever: f64, theta: f64) -> Self {
+        Self {
+            n: output_lever / gearbox.ratio,
+            backlash: gearbox.backlash * output_lever,
+            inv_j: 1.0 / motor.rotor_inertia,
+            b: motor.viscous_friction,
+            eta_run: gearbox.efficiency,
+            eta_creep: gearbox.creep_efficiency,
+            stribeck: gearbox.stribeck_speed,
+            kappa_const: if gearbox.efficiency == gearbox.creep_efficiency {
+                Some(1.0 / gearbox.efficiency - 1.0)
+            } else {
+                None
+            },
+            kappa_s: 1.0 / gearbox.static_efficiency - 1.0,
+            tau_c: gearbox.coulomb_torque,
+            tau_s: gearbox.static_torque,
+            load_on_motor: gearbox.load_on_motor,
+            theta,
+            omega: 0.0,
+            stuck: true,
+        }
+    }
+
+    /// The flanks against the jaw tip at `x_jaw` (m), with the clutch having slipped `slip` (m).
+    #[inline]
+    pub(crate) fn flanks(&self, slip: f64, x_jaw: f64) -> Flanks {
+        let x_g = self.n * self.theta - slip;
+        Flanks {
+            closing: x_g - x_jaw,
+            opening: x_jaw - x_g - self.backlash,
+            speed: self.n * self.omega,
+        }
+    }
+
+    /// Advances the rotor one step `dt` (s) under the motor torque `tau_m` (N·m) and the linkage
+    /// force `f_link` (N) on the output.
+    #[inline]
+    pub(crate) fn step(&mut self, tau_m: f64, f_link: f64, dt: f64) {
+        let tau_l = if self.load_on_motor {
+            self.n * f_link
+        } else {
+            0.0
+        };
+        let applied = tau_m - tau_l;
+        let kappa = match self.kappa_const {
+            Some(k) => k,
+            None => {
+                let w_abs = self.omega.abs();
+                let eta = self.eta_creep
+                    + (self.eta_run - self.eta_creep) * w_abs / (w_abs + self.stribeck);
+                1.0 / eta - 1.0
+            }
+        };
+        let kinetic = self.tau_c + kappa * tau_l.abs();
+        let holding = self.tau_s + self.kappa_s * tau_l.abs();
+        if self.stuck || self.omega == 0.0 {
+            if applied.abs() <= holding {
+                self.omega = 0.0;
+                self.stuck = true;
+            } else {
+                self.stuck = false;
+                self.omega = dt * self.inv_j * (applied - kinetic.copysign(applied));
+            }
+        } else {
+            let w = self.omega
+                + dt * self.inv_j * (applied - self.b * self.omega - kinetic.copysign(self.omega));
+            if w * self.omega <= 0.0 && applied.abs() <= holding {
+                self.omega = 0.0;
+                self.stuck = true;
+            } else {
+                self.omega = w;
+            }
+        }
+        self.theta += self.omega * dt;
     }
 }

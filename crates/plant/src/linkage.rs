@@ -36,6 +36,7 @@
 //! slips (a friction clutch in the finger drive) rather than carry more than `force_limit`.
 
 use crate::error::{Result, check};
+use crate::gearbox::Flanks;
 use serde::{Deserialize, Serialize};
 
 /// Linkage, finger and jaw parameters.
@@ -181,6 +182,181 @@ impl Object {
     /// The indentation at which the relaxed object carries `force`, m.
     pub fn relaxed_indentation(&self, force: f64) -> f64 {
         self.indentation(force / self.stiffness)
+    }
+}
+
+/// The linkage and the jaw in motion: the compliance that carries the drive's force to the
+/// jaw, the clutch that slips at the force limit, and the jaw's mass and pivot friction
+/// (symplectic Euler).
+#[derive(Debug, Clone)]
+pub(crate) struct Jaw {
+    /// Linkage compliance k_l, N/m.
+    k_l: f64,
+    /// Damping in parallel with it, N·s/m.
+    c_l: f64,
+    /// Clutch limit, N.
+    f_max: f64,
+    /// 1 / jaw mass, 1/kg.
+    inv_m: f64,
+    /// Viscous pivot friction, N·s/m.
+    c_j: f64,
+    /// Coulomb pivot friction, N.
+    f_jc: f64,
+    /// How far the clutch has slipped, m of jaw-tip travel (positive: the drive ran ahead).
+    pub(crate) slip: f64,
+    /// Jaw-tip position x_j, m (0 at the undeformed object surface, positive closing).
+    pub(crate) x: f64,
+    /// Jaw-tip speed, m/s.
+    pub(crate) v: f64,
+}
+
+impl Jaw {
+    /// At rest at `x` (m), the clutch not slipped.
+    pub(crate) fn new(linkage: &Linkage, x: f64) -> Self {
+        Self {
+            k_l: linkage.stiffness,
+            c_l: linkage.damping,
+            f_max: linkage.force_limit,
+            inv_m: 1.0 / linkage.jaw_mass,
+            c_j: linkage.jaw_viscous,
+            f_jc: linkage.jaw_coulomb,
+            slip: 0.0,
+            x,
+            v: 0.0,
+        }
+    }
+
+    /// The linkage force on the jaw for the drive's `flanks`, N (positive closes): the
+    /// compliance of whichever flank touches, none inside the backlash, and the clutch slipping
+    /// rather than carry more than the force limit.
+    #[inline]
+    pub(crate) fn link_force(&mut self, flanks: Flanks) -> f64 {
+        let (dc, dopen, v_g) = (flanks.closing, flanks.opening, flanks.speed);
+        let mut f_link = 0.0;
+        if dc > 0.0 {
+            if self.k_l * dc > self.f_max {
+                self.slip += dc - self.f_max / self.k_l;
+                f_link = self.f_max;
+            } else {
+                f_link = (self.k_l * dc + self.c_l * (v_g - self.v)).max(0.0);
+            }
+        } else if dopen > 0.0 {
+            if self.k_l * dopen > self.f_max {
+                self.slip -= dopen - self.f_max / self.k_l;
+                f_link = -self.f_max;
+            } else {
+                f_link = -(self.k_l * dopen + self.c_l * (self.v - v_g)).max(0.0);
+            }
+        }
+        f_link
+    }
+
+    /// Advances the jaw one step `dt` (s) under the linkage force `f_link` and the object's
+    /// push `f_obj` (N); returns its displacement, m.
+    #[inline]
+    pub(crate) fn step(&mut self, f_link: f64, f_obj: f64, dt: f64) -> f64 {
+        // Coulomb friction regularized over ±1 mm/s.
+        let f_fric = self.c_j * self.v + self.f_jc * (self.v * 1e3).clamp(-1.0, 1.0);
+        self.v += dt * self.inv_m * (f_link - f_obj - f_fric);
+        let dx = self.v * dt;
+        self.x += dx;
+        dx
+    }
+}
+
+/// The object in motion: the stiffening Zener solid in its elastic coordinate, its dashpot
+/// (advanced exactly) and whether it touches the jaw. `None` object: free air.
+#[derive(Debug, Clone)]
+pub(crate) struct Contact {
+    /// The object, or `None` in free air.
+    object: Option<Object>,
+    /// `e^{−(k_v/c_v) dt}` of the dashpot, dimensionless.
+    obj_decay: f64,
+    /// σ k_e, 1/m (0 for a linear object).
+    stiffen_rate: f64,
+    /// Elastic coordinate y = φ(x_j), m.
+    pub(crate) y: f64,
+    /// Dashpot position, m (elastic coordinate).
+    pub(crate) y_d: f64,
+    /// Contact force at the end of the last step, N.
+    pub(crate) force: f64,
+    /// Whether the object touched the jaw at the end of the last step.
+    pub(crate) touching: bool,
+}
+
+impl Contact {
+    /// No force yet, nothing displaced; `object` `None` for free air. `dt` is the step, s.
+    pub(crate) fn new(object: Option<Object>, dt: f64) -> Self {
+        let (obj_decay, stiffen_rate) = match &object {
+            Some(o) => ((-(o.relaxing_stiffness / o.damping) * dt).exp(), o.rate()),
+            None => (0.0, 0.0),
+        };
+        Self {
+            object,
+            obj_decay,
+            stiffen_rate,
+            y: 0.0,
+            y_d: 0.0,
+            force: 0.0,
+            touching: false,
+        }
+    }
+
+    /// The object's push on the jaw in the present state, N.
+    #[inline]
+    pub(crate) fn push(&self) -> f64 {
+        match &self.object {
+            Some(o) => o.force(self.y, self.y_d).0,
+            None => 0.0,
+        }
+    }
+
+    /// Advances the object one step after the jaw moved `dx` to `x_jaw` (m): the new force
+    /// and contact.
+    #[inline]
+    pub(crate) fn step(&mut self, x_jaw: f64, dx: f64) {
+        let (force, touching) = match &self.object {
+            Some(o) => {
+                // The elastic coordinate y = (e^{a x} − 1)/a advanced exactly without a
+                // transcendental call: 1 + a y is multiplied by e^{a dx}, and
+                // (e^{h} − 1)/a = dx (1 + h/2 + h²/6 + h³/24) to 4·10⁻¹⁴ for |h| < 10⁻³.
+                let a = self.stiffen_rate;
+                if a == 0.0 {
+                    self.y = x_jaw;
+                } else {
+                    let h = a * dx;
+                    let g = if h.abs() < 1e-3 {
+                        dx * (1.0 + 0.5 * h * (1.0 + h * (1.0 / 3.0) * (1.0 + 0.25 * h)))
+                    } else {
+                        h.exp_m1() / a
+                    };
+                    self.y += (1.0 + a * self.y) * g;
+                }
+                let (f, c) = o.force(self.y, self.y_d);
+                let y_eff = if c { self.y } else { o.free_surface(self.y_d) };
+                self.y_d = y_eff + (self.y_d - y_eff) * self.obj_decay;
+                (f, c)
+            }
+            None => (0.0, false),
+        };
+        self.force = force;
+        self.touching = touching;
+    }
+
+    /// The distance from the jaw tip at `x_jaw` (m) to the object's surface, m: positive open,
+    /// negative an indentation, infinite in free air.
+    #[inline]
+    pub(crate) fn gap(&self, x_jaw: f64) -> f64 {
+        match &self.object {
+            Some(o) => {
+                if self.touching {
+                    -x_jaw
+                } else {
+                    o.indentation(o.free_surface(self.y_d)) - x_jaw
+                }
+            }
+            None => f64::INFINITY,
+        }
     }
 }
 

@@ -119,6 +119,129 @@ impl Motor {
     }
 }
 
+/// The armature circuit in motion: its current and the state of the brush film, advanced by the
+/// exact exponential solution of each piece of constant applied voltage ([`advance`]).
+#[derive(Debug, Clone)]
+pub(crate) struct Armature {
+    /// Torque constant = back-EMF constant K_t, N·m/A = V·s/rad.
+    kt: f64,
+    /// Armature plus series resistance R_a + R_s, Ω.
+    r_total: f64,
+    /// Electrical time constant L/(R_a + R_s), s.
+    tau_e: f64,
+    /// The integrator step, s.
+    dt: f64,
+    /// `e^{−dt/τ_e}`, dimensionless: the decay over a whole step, precomputed.
+    decay_dt: f64,
+    /// Drop of the intact brush film, V.
+    brush_drop: f64,
+    /// Open-circuit voltage that fritts the film, V.
+    film_breakdown: f64,
+    /// Time at zero current after which a fritted film re-forms, s.
+    film_reform: f64,
+    /// Armature current, A (positive closes).
+    pub(crate) i: f64,
+    /// Whether the brush film is intact (drops `brush_drop`), or fritted (conducts freely).
+    film_intact: bool,
+    /// How long the current has been zero, s.
+    zero_time: f64,
+}
+
+impl Armature {
+    /// At rest (no current, film intact) for `motor` behind `series_resistance` (Ω), step `dt` (s).
+    pub(crate) fn new(motor: &Motor, series_resistance: f64, dt: f64) -> Self {
+        let r_total = motor.armature_resistance + series_resistance;
+        let tau_e = motor.inductance / r_total;
+        Self {
+            kt: motor.torque_constant,
+            r_total,
+            tau_e,
+            dt,
+            decay_dt: (-dt / tau_e).exp(),
+            brush_drop: motor.brush_drop,
+            film_breakdown: motor.film_breakdown,
+            film_reform: motor.film_reform_time,
+            i: 0.0,
+            film_intact: true,
+            zero_time: 0.0,
+        }
+    }
+
+    /// The back-EMF at motor speed `omega` (rad/s), V.
+    #[inline]
+    pub(crate) fn back_emf(&self, omega: f64) -> f64 {
+        self.kt * omega
+    }
+
+    /// The motor torque for the mean current `mean_i` (A), N·m.
+    #[inline]
+    pub(crate) fn torque(&self, mean_i: f64) -> f64 {
+        self.kt * mean_i
+    }
+
+    /// Advances the current over `h` seconds (≤ dt) with `v` volts applied, or (`None`) shorted
+    /// through a freewheeling path that drops `freewheel_drop` volts, against the back-EMF `e`
+    /// (V). Zero crossings end a piece and the rest of `h` restarts against the drop's new sign
+    /// (at most four pieces). Returns the charge `∫ i dt`, C.
+    #[inline]
+    pub(crate) fn conduct(
+        &mut self,
+        v: Option<f64>,
+        mut h: f64,
+        e: f64,
+        freewheel_drop: f64,
+    ) -> f64 {
+        let mut charge = 0.0;
+        for _ in 0..4 {
+            if h <= 0.0 {
+                break;
+            }
+            let (net, mut drop) = match v {
+                Some(v) => (v - e, 0.0),
+                None => (-e, freewheel_drop),
+            };
+            if self.film_intact {
+                if v.is_some()
+                    && self.i == 0.0
+                    && (v.unwrap_or(0.0) - e).abs() > self.film_breakdown
+                {
+                    self.film_intact = false;
+                } else {
+                    drop += self.brush_drop;
+                }
+            }
+            let decay = if h == self.dt {
+                self.decay_dt
+            } else {
+                (-h / self.tau_e).exp()
+            };
+            let piece = advance(self.i, net, drop, self.r_total, self.tau_e, h, decay);
+            charge += piece.charge;
+            self.i = piece.i_end;
+            if piece.hit_zero {
+                h -= piece.used;
+            } else {
+                break;
+            }
+        }
+        charge
+    }
+
+    /// Ends a step: a fritted film re-forms once the current has stayed at zero for
+    /// `film_reform` seconds.
+    #[inline]
+    pub(crate) fn end_step(&mut self) {
+        if self.i == 0.0 {
+            self.zero_time += self.dt;
+            if self.zero_time >= self.film_reform {
+                self.film_intact = true;
+            }
+        } else {
+            self.zero_time = 0.0;
+        }
+    }
+}
+
 /// One piece of the exact solution of `L di/dt = net − R i − drop·sgn(i)` with `net` constant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Piece {

@@ -31,7 +31,10 @@
 //! itself, which is why the brush film and static friction give it the ≈2 V dead zone of Fig. 16;
 //! the PWM's full-voltage pulses break the film and jerk the motor loose (§3.1, Fig. 17).
 
+use crate::apparatus::steps_per;
 use crate::error::{Result, check};
+use crate::motor::Armature;
+use crate::plant::Drive;
 use serde::{Deserialize, Serialize};
 
 /// Which power stage drives the motor.
@@ -145,33 +148,238 @@ impl PowerStage {
         )?;
         Ok(())
     }
+}
 
-    /// The PWM duty the modulator sets for the input u: |u| / full scale, in [0, 1] (NaN → 0).
+/// What the power stage delivered over one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Conduction {
+    /// Armature charge `∫ i dt` over the step, C.
+    pub(crate) charge: f64,
+    /// `∫ v dt` of the voltage the stage applied across motor + series resistor, V·s.
+    pub(crate) volt_time: f64,
+    /// How long the bridge conducted (PWM), or `dt·|v|/supply` (continuous amplifier), s.
+    pub(crate) on_time: f64,
+    /// +1 closing, −1 opening, 0 off.
+    pub(crate) direction: i8,
+}
+
+/// The power stage in motion: the input network, the modulator (natural sampling with a
+/// trailing edge, or the digital duty latched at the start of each period) and the bridge or
+/// the follower, driving an [`Armature`].
+#[derive(Debug, Clone)]
+pub(crate) struct Stage {
+    /// Which stage is fitted.
+    kind: PowerStageKind,
+    /// Voltage across motor + resistor during a pulse (supply − switch drop), V.
+    v_on: f64,
+    /// Largest output of the continuous amplifier (supply − headroom), V.
+    v_linear_max: f64,
+    /// Supply voltage, V.
+    v_supply: f64,
+    /// Drop of the freewheeling path between pulses, V.
+    freewheel_drop: f64,
+    /// 1 / full-scale input, 1/V.
+    inv_full_scale: f64,
+    /// `e^{−dt/τ_in}` of the input network, dimensionless (0 without one).
+    input_decay: f64,
+    /// Steps per PWM period.
+    steps_per_pwm: u64,
+    /// The PWM period, s (`steps_per_pwm · dt`).
+    period: f64,
+    /// The integrator step, s.
+    dt: f64,
+    /// Output of the input network, V.
+    u_f: f64,
+    /// Step within the PWM period, 0 at a period start.
+    pwm_count: u64,
+    /// Whether this period's pulse has ended (the trailing edge has passed).
+    pulse_ended: bool,
+    /// Duty latched at the period start from a [`Drive::Bridge`] command, in [0, 1].
+    latched_duty: f64,
+    /// Direction latched with it: `true` closes.
+    latched_closing: bool,
+}
+
+impl Stage {
+    /// At rest at the start of a PWM period, for `power` at step `dt` (s).
+    pub(crate) fn new(power: &PowerStage, dt: f64) -> Result<Self> {
+        let steps_per_pwm = steps_per(
+            1.0 / power.pwm_frequency,
+            dt,
+            "power",
+            "pwm_frequency (as its period)",
+        )?;
+        Ok(Self {
+            kind: power.kind,
+            v_on: power.supply_voltage - power.switch_drop,
+            v_linear_max: power.supply_voltage - power.linear_headroom,
+            v_supply: power.supply_voltage,
+            freewheel_drop: power.freewheel_drop,
+            inv_full_scale: 1.0 / power.full_scale,
+            input_decay: if power.input_time_constant > 0.0 {
+                (-dt / power.input_time_constant).exp()
+            } else {
+                0.0
+            },
+            steps_per_pwm,
+            period: steps_per_pwm as f64 * dt,
+            dt,
+            u_f: 0.0,
+            pwm_count: 0,
+            pulse_ended: false,
+            latched_duty: 0.0,
+            latched_closing: true,
+        })
+    }
+
+    /// Advances one step under `drive`, conducting through `armature` against the back-EMF `e`
+    /// (V).
     #[inline]
-    pub fn duty(&self, u: f64) -> f64 {
-        let d = u.abs() / self.full_scale;
-        if d.is_nan() { 0.0 } else { d.min(1.0) }
+    pub(crate) fn step(&mut self, drive: Drive, armature: &mut Armature, e: f64) -> Conduction {
+        let dt = self.dt;
+        let drive = match drive {
+            Drive::Voltage(u) => {
+                let u = if u.is_nan() { 0.0 } else { u };
+                self.u_f = u + (self.u_f - u) * self.input_decay;
+                Drive::Voltage(self.u_f)
+            }
+            d => d,
+        };
+        let j = self.pwm_count;
+        self.pwm_count = if j + 1 == self.steps_per_pwm {
+            0
+        } else {
+            j + 1
+        };
+        if j == 0 {
+            self.pulse_ended = false;
+            if let Drive::Bridge { duty, closing } = drive {
+                self.latched_duty = if duty.is_nan() {
+                    0.0
+                } else {
+                    duty.clamp(0.0, 1.0)
+                };
+                self.latched_closing = closing;
+            }
+        }
+        if let (PowerStageKind::Linear, Drive::Voltage(u)) = (self.kind, drive) {
+            let v = if u.is_nan() {
+                0.0
+            } else {
+                u.clamp(-self.v_linear_max, self.v_linear_max)
+            };
+            let charge = armature.conduct(Some(v), dt, e, self.freewheel_drop);
+            let direction = if v > 0.0 {
+                1
+            } else if v < 0.0 {
+                -1
+            } else {
+                0
+            };
+            return Conduction {
+                charge,
+                volt_time: v * dt,
+                on_time: dt * v.abs() / self.v_supply,
+                direction,
+            };
+        }
+        // The modulator: duty |u| / full scale (natural sampling), or the latched command.
+        let (duty, closing) = match drive {
+            Drive::Voltage(u) => {
+                let d = u.abs() * self.inv_full_scale;
+                (if d.is_nan() { 0.0 } else { d.min(1.0) }, u > 0.0)
+            }
+            Drive::Bridge { .. } => (self.latched_duty, self.latched_closing),
+        };
+        // The trailing edge at duty · period, placed exactly inside the step.
+        let local0 = j as f64 * dt;
+        let end = duty * self.period;
+        let on = if self.pulse_ended || duty == 0.0 {
+            0.0
+        } else {
+            (end - local0).clamp(0.0, dt)
+        };
+        if on < dt {
+            self.pulse_ended = true;
+        }
+        let v = if closing { self.v_on } else { -self.v_on };
+        let mut charge = 0.0;
+        if on > 0.0 {
+            charge += armature.conduct(Some(v), on, e, self.freewheel_drop);
+        }
+        if on < dt {
+            charge += armature.conduct(None, dt - on, e, self.freewheel_drop);
+        }
+        let direction = if on > 0.0 {
+            if closing { 1 } else { -1 }
+        } else {
+            0
+        };
+        Conduction {
+            charge,
+            volt_time: v * on,
+            on_time: on,
+            direction,
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::motor::Motor;
     use proptest::prelude::*;
+
+    /// The bridge's on-time over one PWM period under a constant drive, as a fraction of the
+    /// period (no input network, so the modulator sees `drive` itself).
+    fn on_fraction(drive: Drive) -> f64 {
+        let dt = 2e-5;
+        let power = PowerStage {
+            input_time_constant: 0.0,
+            ..PowerStage::default()
+        };
+        let mut stage = Stage::new(&power, dt).unwrap();
+        let mut armature = Armature::new(&Motor::default(), power.series_resistance, dt);
+        let mut on = 0.0;
+        for _ in 0..stage.steps_per_pwm {
+            let step_on = stage.step(drive, &mut armature, 0.0).on_time;
+            assert!(
+                (0.0..=dt).contains(&step_on),
+                "{step_on} s in a {dt} s step"
+            );
+            on += step_on;
+        }
+        on / stage.period
+    }
 
     proptest! {
         #[test]
         fn duty_is_in_unit_interval(u in proptest::num::f64::ANY) {
-            let d = PowerStage::default().duty(u);
-            prop_assert!((0.0..=1.0).contains(&d));
+            // Per step the on-time lies in [0, dt] (checked inside); over the period its sum
+            // is at most the period, up to the rounding of adding 250 steps.
+            let d = on_fraction(Drive::Voltage(u));
+            prop_assert!((0.0..=1.0 + 1e-12).contains(&d), "{u} → {d}");
         }
     }
 
     #[test]
-    fn full_scale_gives_full_duty() {
-        let p = PowerStage::default();
-        assert_eq!(p.duty(15.0), 1.0);
-        assert_eq!(p.duty(-7.5), 0.5);
-        assert_eq!(p.duty(40.0), 1.0);
+    fn duty_is_input_over_full_scale() {
+        // §2.4: the pulse ends when the ramp 15 V·t/T passes |u|, so the duty is |u| / 15 V.
+        for (u, want) in [
+            (15.0, 1.0),
+            (-7.5, 0.5),
+            (3.0, 0.2),
+            (40.0, 1.0),
+            (0.0, 0.0),
+        ] {
+            let d = on_fraction(Drive::Voltage(u));
+            assert!((d - want).abs() < 1e-12, "u = {u}: {d}");
+        }
+        assert_eq!(on_fraction(Drive::Voltage(f64::NAN)), 0.0);
+        let d = on_fraction(Drive::Bridge {
+            duty: 0.3,
+            closing: false,
+        });
+        assert!((d - 0.3).abs() < 1e-12, "{d}");
     }
 }

@@ -29,6 +29,8 @@
 
 use crate::error::{Result, check};
 use piezogrip_lti::{Poly, StateSpace, TransferFunction};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 /// PVDF sensor parameters.
@@ -221,6 +223,117 @@ impl PvdfSensor {
             (surf, "PVDF surface mode of §3.2")
         };
         (core::f64::consts::TAU / w / 6.0, name)
+    }
+}
+
+/// The film, its RC network and buffer in motion: the thickness mode (eq. (4) with the RC pole)
+/// and the surface mode, both by exact first-order-hold discretization with the force linear
+/// across the step; the pyroelectric current, the drifting absolute output and the noise sample
+/// held on the noise clock.
+#[derive(Debug, Clone)]
+pub(crate) struct Film {
+    /// H(s) of eq. (4) with the network, V per N.
+    thickness: FohBlock<3>,
+    /// The surface mode before its preload weighting, V per N.
+    surface: FohBlock<2>,
+    /// Whether there is a surface mode (gain > 0).
+    surface_on: bool,
+    /// Whether the surface mode was advanced last step (it rests above `surface_cutoff`).
+    surface_active: bool,
+    /// 1 / surface-mode preload, 1/N.
+    inv_preload: f64,
+    /// Force above which the surface mode's weight `e^{−F/preload}` is below e^{−10}, N.
+    surface_cutoff: f64,
+    /// Pyroelectric current through the input resistor times the buffer gain, V.
+    pyro_rate_volts: f64,
+    /// Absolute output per newton, d / C, V/N.
+    abs_per_newton: f64,
+    /// Absolute output per kelvin, p A / C, V/K.
+    abs_per_kelvin: f64,
+    /// Film temperature rate, K/s.
+    temp_rate: f64,
+    /// Charge drift of the absolute output, V/s.
+    drift: f64,
+    /// Buffer noise, V rms per noise sample.
+    noise_rms: f64,
+    /// The present noise sample, V.
+    noise: f64,
+}
+
+impl Film {
+    /// Discretized at `dt` (s) and settled at `force` (N).
+    pub(crate) fn new(p: &PvdfSensor, dt: f64, force: f64) -> Result<Self> {
+        let c_abs = p.input_capacitance.max(1e-12);
+        let mut film = Self {
+            thickness: FohBlock::new(&p.transfer_function()?, dt)?,
+            surface: FohBlock::new(&p.surface_transfer_function()?, dt)?,
+            surface_on: p.surface_mode_gain > 0.0,
+            surface_active: true,
+            inv_preload: 1.0 / p.surface_mode_preload,
+            surface_cutoff: 10.0 * p.surface_mode_preload,
+            pyro_rate_volts: p.pyroelectric_coefficient
+                * p.electrode_area
+                * p.temperature_rate
+                * p.input_resistance
+                * p.buffer_gain,
+            abs_per_newton: p.charge_sensitivity / c_abs,
+            abs_per_kelvin: p.pyroelectric_coefficient * p.electrode_area / c_abs,
+            temp_rate: p.temperature_rate,
+            drift: p.charge_drift,
+            noise_rms: p.noise_rms,
+            noise: 0.0,
+        };
+        film.thickness.settle(force);
+        film.surface.settle(force);
+        Ok(film)
+    }
+
+    /// The buffer output at rest (only the pyroelectric current), V.
+    pub(crate) fn settled_rate(&self) -> f64 {
+        self.pyro_rate_volts
+    }
+
+    /// The absolute output at time 0 for the force `force` (N), V.
+    pub(crate) fn settled_absolute(&self, force: f64) -> f64 {
+        self.abs_per_newton * force
+    }
+
+    /// Draws the next noise sample (a tick of the noise clock).
+    #[inline]
+    pub(crate) fn draw_noise(&mut self, rng: &mut ChaCha8Rng) {
+        if self.noise_rms > 0.0 {
+            let z: f64 = StandardNormal.sample(rng);
+            self.noise = self.noise_rms * z;
+        }
+    }
+
+    /// Advances one step to the contact force `force` from `previous_force` (N), ending at time
+    /// `t` (s). Returns the buffer output (before the rails) and the absolute output, V.
+    #[inline]
+    pub(crate) fn step(&mut self, force: f64, previous_force: f64, t: f64) -> (f64, f64) {
+        let mut rate = self.thickness.step(force);
+        // The surface mode is weighted by e^{−F/preload}: above `surface_cutoff` (e^{−10}) it is
+        // not advanced, and it restarts at rest when the force falls back below.
+        if self.surface_on {
+            if force < self.surface_cutoff {
+                if !self.surface_active {
+                    self.surface.settle(previous_force);
+                    self.surface_active = true;
+                }
+                let s = self.surface.step(force);
+                rate += if force == 0.0 {
+                    s
+                } else {
+                    s * (-force * self.inv_preload).exp()
+                };
+            } else {
+                self.surface_active = false;
+            }
+        }
+        rate += self.pyro_rate_volts + self.noise;
+        let absolute =
+            self.abs_per_newton * force + self.abs_per_kelvin * self.temp_rate * t + self.drift * t;
+        (rate, absolute)
     }
 }
 
