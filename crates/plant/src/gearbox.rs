@@ -165,8 +165,8 @@ pub(crate) struct GearTrain {
     n: f64,
     /// Backlash at the jaw tip (output backlash × lever), m.
     backlash: f64,
-    /// 1 / rotor inertia, 1/(kg·m²).
-    inv_j: f64,
+    /// `dt / rotor inertia`, s/(kg·m²).
+    dt_inv_j: f64,
     /// Viscous loss at the motor shaft, N·m·s/rad.
     b: f64,
     /// Forward efficiency running, dimensionless.
@@ -194,12 +194,18 @@ pub(crate) struct GearTrain {
 }
 
 impl GearTrain {
-    /// At rest and stuck at motor angle `theta` (rad).
-    pub(crate) fn new(gearbox: &Gearbox, motor: &Motor, output_lever: f64, theta: f64) -> Self {
+    /// At rest and stuck at motor angle `theta` (rad), for the step `dt` (s).
+    pub(crate) fn new(
+        gearbox: &Gearbox,
+        motor: &Motor,
+        output_lever: f64,
+        theta: f64,
+        dt: f64,
+    ) -> Self {
         Self {
             n: output_lever / gearbox.ratio,
             backlash: gearbox.backlash * output_lever,
-            inv_j: 1.0 / motor.rotor_inertia,
+            dt_inv_j: dt * (1.0 / motor.rotor_inertia),
             b: motor.viscous_friction,
             eta_run: gearbox.efficiency,
             eta_creep: gearbox.creep_efficiency,
@@ -230,7 +236,7 @@ impl GearTrain {
         }
     }
 
-    /// Advances the rotor one step `dt` (s) under the motor torque `tau_m` (N·m) and the linkage
+    /// Advances the rotor one step `dt` (s, the one it was built for) under the motor torque `tau_m` (N·m) and the linkage
     /// force `f_link` (N) on the output.
     #[inline]
     pub(crate) fn step(&mut self, tau_m: f64, f_link: f64, dt: f64) {
@@ -257,11 +263,11 @@ impl GearTrain {
                 self.stuck = true;
             } else {
                 self.stuck = false;
-                self.omega = dt * self.inv_j * (applied - kinetic.copysign(applied));
+                self.omega = self.dt_inv_j * (applied - kinetic.copysign(applied));
             }
         } else {
             let w = self.omega
-                + dt * self.inv_j * (applied - self.b * self.omega - kinetic.copysign(self.omega));
+                + self.dt_inv_j * (applied - self.b * self.omega - kinetic.copysign(self.omega));
             if w * self.omega <= 0.0 && applied.abs() <= holding {
                 self.omega = 0.0;
                 self.stuck = true;

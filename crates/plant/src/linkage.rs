@@ -196,8 +196,10 @@ pub(crate) struct Jaw {
     c_l: f64,
     /// Clutch limit, N.
     f_max: f64,
-    /// 1 / jaw mass, 1/kg.
-    inv_m: f64,
+    /// Compression of the compliance at the clutch limit, `f_max / k_l`, m.
+    slip_travel: f64,
+    /// `dt / jaw mass`, s/kg.
+    dt_inv_m: f64,
     /// Viscous pivot friction, N·s/m.
     c_j: f64,
     /// Coulomb pivot friction, N.
@@ -211,13 +213,14 @@ pub(crate) struct Jaw {
 }
 
 impl Jaw {
-    /// At rest at `x` (m), the clutch not slipped.
-    pub(crate) fn new(linkage: &Linkage, x: f64) -> Self {
+    /// At rest at `x` (m), the clutch not slipped, for the step `dt` (s).
+    pub(crate) fn new(linkage: &Linkage, x: f64, dt: f64) -> Self {
         Self {
             k_l: linkage.stiffness,
             c_l: linkage.damping,
             f_max: linkage.force_limit,
-            inv_m: 1.0 / linkage.jaw_mass,
+            slip_travel: linkage.force_limit / linkage.stiffness,
+            dt_inv_m: dt * (1.0 / linkage.jaw_mass),
             c_j: linkage.jaw_viscous,
             f_jc: linkage.jaw_coulomb,
             slip: 0.0,
@@ -235,14 +238,14 @@ impl Jaw {
         let mut f_link = 0.0;
         if dc > 0.0 {
             if self.k_l * dc > self.f_max {
-                self.slip += dc - self.f_max / self.k_l;
+                self.slip += dc - self.slip_travel;
                 f_link = self.f_max;
             } else {
                 f_link = (self.k_l * dc + self.c_l * (v_g - self.v)).max(0.0);
             }
         } else if dopen > 0.0 {
             if self.k_l * dopen > self.f_max {
-                self.slip -= dopen - self.f_max / self.k_l;
+                self.slip -= dopen - self.slip_travel;
                 f_link = -self.f_max;
             } else {
                 f_link = -(self.k_l * dopen + self.c_l * (self.v - v_g)).max(0.0);
@@ -251,13 +254,13 @@ impl Jaw {
         f_link
     }
 
-    /// Advances the jaw one step `dt` (s) under the linkage force `f_link` and the object's
-    /// push `f_obj` (N); returns its displacement, m.
+    /// Advances the jaw one step `dt` (s, the one it was built for) under the linkage force
+    /// `f_link` and the object's push `f_obj` (N); returns its displacement, m.
     #[inline]
     pub(crate) fn step(&mut self, f_link: f64, f_obj: f64, dt: f64) -> f64 {
         // Coulomb friction regularized over ±1 mm/s.
         let f_fric = self.c_j * self.v + self.f_jc * (self.v * 1e3).clamp(-1.0, 1.0);
-        self.v += dt * self.inv_m * (f_link - f_obj - f_fric);
+        self.v += self.dt_inv_m * (f_link - f_obj - f_fric);
         let dx = self.v * dt;
         self.x += dx;
         dx
