@@ -80,6 +80,17 @@ impl Default for SimulationParams {
     }
 }
 
+/// The finest integrator step accepted, s.
+pub const MIN_DT: f64 = 1e-7;
+/// The smallest force signal at the adder accepted, V/N.
+pub const MIN_ADDER_VOLTS_PER_NEWTON: f64 = 1e-6;
+/// The smallest clutch limit accepted, N.
+pub const MIN_FORCE_LIMIT: f64 = 1e-3;
+/// The smallest PVDF rate sensitivity accepted, V·s/N.
+pub const MIN_RATE_VOLT_SECONDS_PER_NEWTON: f64 = 1e-12;
+/// The shortest PVDF network time constant accepted (when there is a capacitance), s.
+pub const MIN_RC: f64 = 1e-12;
+
 /// `period / dt` when it is a whole number (within 1e-6), else an error for `name`.
 pub(crate) fn steps_per(period: f64, dt: f64, p: &str, name: &str) -> Result<u64> {
     let k = period / dt;
@@ -201,8 +212,8 @@ impl Apparatus {
         self.object.validate("object")?;
         self.gauge.validate("gauge")?;
         self.pvdf.validate("pvdf")?;
+        self.validate_derived()?;
         let s = &self.simulation;
-        check::positive("simulation", "dt", s.dt, 1e-3, "s")?;
         check::positive("simulation", "noise_rate", s.noise_rate, 1e7, "Hz")?;
         check::positive(
             "simulation",
@@ -246,6 +257,83 @@ impl Apparatus {
                 parameter: "power.pwm_frequency".into(),
                 value: self.power.pwm_frequency,
                 allowed: format!("at most 1/(20·dt) = {} Hz", 1.0 / (20.0 * s.dt)),
+            });
+        }
+        Ok(())
+    }
+
+    /// The derived quantities a simulation needs, each reported on the field that sets it: a
+    /// step that a run can afford, and gains that do not vanish into rounding (issue 16).
+    fn validate_derived(&self) -> Result<()> {
+        // The step: below 0.1 µs a simulated second costs more than 10⁷ steps (≈ 1 s of CPU
+        // per simulated second at the 50 ns a step takes); the default is 20 µs.
+        check::range(
+            "simulation",
+            "dt",
+            self.simulation.dt,
+            MIN_DT,
+            1e-3,
+            false,
+            &format!(
+                "in [{MIN_DT}, 1e-3] s (a finer step needs over 10⁷ steps per simulated second)"
+            ),
+        )?;
+        // The force signal at the adder: below 1 µV/N a newton is lost under any op-amp's input
+        // offset, and the force loop is open in effect.
+        let per_newton = self.adder_volts_per_newton();
+        if per_newton < MIN_ADDER_VOLTS_PER_NEWTON {
+            return Err(Error::OutOfRange {
+                parameter: "gauge.sensitivity".into(),
+                value: self.gauge.sensitivity,
+                allowed: format!(
+                    "at least {} V/N (the force signal at the adder, gauge.sensitivity × \
+                     electronics.offset_gain = {per_newton:e} V/N, must be ≥ {MIN_ADDER_VOLTS_PER_NEWTON} V/N)",
+                    MIN_ADDER_VOLTS_PER_NEWTON / self.electronics.offset_gain
+                ),
+            });
+        }
+        // The clutch must carry more than the jaw's own pivot friction, or the drive can never
+        // move the jaw; and at least a millinewton.
+        let l = &self.linkage;
+        let min_limit = MIN_FORCE_LIMIT.max(l.jaw_coulomb);
+        if l.force_limit <= min_limit {
+            return Err(Error::OutOfRange {
+                parameter: "linkage.force_limit".into(),
+                value: l.force_limit,
+                allowed: format!(
+                    "in ({min_limit}, 1000] N (above {MIN_FORCE_LIMIT} N and above linkage.jaw_coulomb = {} N, \
+                     or the drive cannot move the jaw)",
+                    l.jaw_coulomb
+                ),
+            });
+        }
+        // The PVDF's rate sensitivity G_b·R·d (volts per N/s) and its network's time constant
+        // R·C: below 10⁻¹² V·s/N the rate signal rounds away beside the force signal; an RC pole
+        // above 10¹² rad/s cannot be discretized at any step (its coefficients leave the
+        // normal range of f64).
+        let p = &self.pvdf;
+        let rate_gain = (p.buffer_gain * p.input_resistance * p.charge_sensitivity).abs();
+        if rate_gain < MIN_RATE_VOLT_SECONDS_PER_NEWTON {
+            return Err(Error::OutOfRange {
+                parameter: "pvdf.input_resistance".into(),
+                value: p.input_resistance,
+                allowed: format!(
+                    "at least {:e} Ω (the rate sensitivity |buffer_gain × input_resistance × \
+                     charge_sensitivity| = {rate_gain:e} V·s/N must be ≥ {MIN_RATE_VOLT_SECONDS_PER_NEWTON} V·s/N)",
+                    MIN_RATE_VOLT_SECONDS_PER_NEWTON / (p.buffer_gain * p.charge_sensitivity).abs()
+                ),
+            });
+        }
+        let rc = p.input_resistance * p.input_capacitance;
+        if p.input_capacitance > 0.0 && rc < MIN_RC {
+            return Err(Error::OutOfRange {
+                parameter: "pvdf.input_capacitance".into(),
+                value: p.input_capacitance,
+                allowed: format!(
+                    "0 or at least {:e} F (the network's time constant input_resistance × \
+                     input_capacitance = {rc:e} s must be 0 or ≥ {MIN_RC} s)",
+                    MIN_RC / p.input_resistance
+                ),
             });
         }
         Ok(())
@@ -315,5 +403,74 @@ mod tests {
             e.contains("gearbox.efficiency") && e.contains("self-locking"),
             "{e}"
         );
+    }
+
+    /// Each bad value is refused on the field that sets it, with its value and range; each value
+    /// just inside its bound still simulates (finite, sane state after 0.2 s at full drive).
+    #[test]
+    fn derived_quantities_are_validated() {
+        type Edit = fn(&mut Apparatus);
+        let cases: [(&str, Edit, Edit); 5] = [
+            (
+                "simulation.dt",
+                |a| a.simulation.dt = 1e-12,
+                |a| {
+                    a.simulation.dt = 1e-6;
+                    a.simulation.record_interval = 1e-4;
+                },
+            ),
+            (
+                "gauge.sensitivity",
+                |a| a.gauge.sensitivity = 1e-300,
+                |a| a.gauge.sensitivity = 2.1e-6,
+            ),
+            (
+                "linkage.force_limit",
+                |a| a.linkage.force_limit = 1e-300,
+                |a| a.linkage.force_limit = 0.06,
+            ),
+            (
+                "pvdf.input_resistance",
+                |a| a.pvdf.input_resistance = 1e-300,
+                |a| a.pvdf.input_resistance = 0.1,
+            ),
+            (
+                "pvdf.input_capacitance",
+                |a| {
+                    a.pvdf.input_resistance = 1.0;
+                    a.pvdf.charge_sensitivity = 1e-6;
+                    a.pvdf.input_capacitance = 1e-13;
+                },
+                |a| {
+                    a.pvdf.input_resistance = 1.0;
+                    a.pvdf.charge_sensitivity = 1e-6;
+                    a.pvdf.input_capacitance = 1e-12;
+                },
+            ),
+        ];
+        for (field, bad, ok) in cases {
+            let mut a = Apparatus::rhino_xr1();
+            bad(&mut a);
+            match a.validate() {
+                Err(Error::OutOfRange {
+                    parameter, allowed, ..
+                }) => {
+                    assert_eq!(parameter, field);
+                    assert!(!allowed.is_empty());
+                }
+                other => panic!("{field}: {other:?}"),
+            }
+            let mut a = Apparatus::rhino_xr1();
+            ok(&mut a);
+            a.validate()
+                .unwrap_or_else(|e| panic!("{field} just inside: {e}"));
+            let mut p = crate::Plant::new(&a, crate::Initial::Open { gap: 0.002 }, 1).unwrap();
+            let steps = (0.2 / a.simulation.dt).round() as usize;
+            for _ in 0..steps {
+                let r = p.step(crate::Drive::Voltage(15.0));
+                assert!(r.rate_signal.is_finite() && r.force_signal.is_finite());
+            }
+            assert!(p.is_sane(), "{field}: {}", p.state_summary());
+        }
     }
 }
