@@ -6,8 +6,10 @@
 //! amplifier of Fig. 15), a DC motor with a self-locking gearbox and 0.2 rad of backlash (§2.1), a
 //! linkage and finger pressing a viscoelastic object, a strain gauge (§2.2, Fig. 13) and a PVDF
 //! rate sensor (§2.3, §3.2, Fig. 14). Each component is a module with its documented parameters
-//! (unit, typical range, source); [`Apparatus`] gathers them and is the TOML apparatus file;
-//! [`Plant`] steps them.
+//! (unit, typical range, source) and the component in motion — its state and its step, in the
+//! same file, so a change to one model touches one file; [`Apparatus`] gathers the parameters
+//! and is the TOML apparatus file; [`Plant`] holds the components and wires their steps in the
+//! order of the signal path.
 //!
 //! | module | thesis | what |
 //! |---|---|---|
@@ -20,7 +22,7 @@
 //! | [`gauge`] | §2.2, §2.4 | TP 4010: 44 mV/N on 2.5 V, bandwidth, noise |
 //! | [`pvdf`] | §2.3, §3.2, eq. (4) | film + 1 MΩ/10 pF network + buffer, surface mode, drift |
 //! | [`apparatus`] | — | the apparatus file, validation, the linearized rig |
-//! | [`plant`] | — | the fixed-step state machine |
+//! | [`plant`] | Fig. 4 | the fixed-step state machine: the components' steps in signal order, the noise clock |
 //!
 //! **Units** are SI everywhere inside (V, A, Ω, H, N, m, rad, s, kg); loop signals are volts at
 //! the adder (22 mV/N force, eq. (4) rate), as in the thesis. **Sign**: positive closes the jaws
