@@ -22,6 +22,11 @@ use cortex_m_rt::entry;
 use piezogrip_link::{encode, Command, Decoder, Device, Meter, Reply, MAX_ENCODED, VERSION};
 use uart::Uart;
 
+/// The controller state: everything the device keeps between samples.
+const STATE_BYTES: usize = core::mem::size_of::<Device>();
+// The budget, checked when the image is built: the controller state fits in 1 KiB of RAM.
+const _: () = assert!(STATE_BYTES <= 1024, "controller state above 1 KiB");
+
 /// SysTick as a stopwatch: a 24-bit down-counter at the core clock.
 struct Stopwatch {
     start: u32,
@@ -55,7 +60,13 @@ fn main() -> ! {
     let mut device = Device::new();
     let mut decoder = Decoder::new();
     let mut meter = Stopwatch { start: 0 };
-    send(&mut uart, &Reply::Ready { version: VERSION });
+    send(
+        &mut uart,
+        &Reply::Ready {
+            version: VERSION,
+            state_bytes: STATE_BYTES as u32,
+        },
+    );
     loop {
         let byte = uart.read_byte();
         if let Some(frame) = decoder.push::<Command>(byte) {

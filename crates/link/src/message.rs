@@ -419,6 +419,9 @@ pub enum Reply {
     Ready {
         /// The protocol version it speaks.
         version: u8,
+        /// Size of the device's whole controller state ([`crate::Device`]) on this target,
+        /// bytes.
+        state_bytes: u32,
     },
     /// The command was carried out.
     Ack(CommandKind),
