@@ -53,6 +53,69 @@ pub enum Command {
     Report(ReportArgs),
     /// Serve the local interactive dashboard on 127.0.0.1 (Ctrl-C to stop).
     Dashboard(DashboardArgs),
+    /// Processor in the loop: the firmware image on QEMU's Cortex-M4F (mps2-an386) in lock step
+    /// with the simulated apparatus (build the image with `bash .ci/cross.sh`).
+    Pil(PilArgs),
+}
+
+/// `pil`.
+#[derive(Debug, Args)]
+pub struct PilArgs {
+    /// Scenario: force-step, impact or grasp.
+    #[arg(long)]
+    pub scenario: String,
+    /// Controller sample rate (Hz).
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 1000.0,
+        allow_negative_numbers = true
+    )]
+    pub sample_rate: f64,
+    /// Apparatus (gripper) file (TOML); default the Rhino XR-1.
+    #[arg(long, alias = "gripper", value_name = "FILE")]
+    pub apparatus: Option<PathBuf>,
+    /// Feedforward gain K (V/V). Default 300.
+    #[arg(long, value_name = "K", allow_negative_numbers = true)]
+    pub gain: Option<f64>,
+    /// Rate gain ℓ (V/V). Default 25.
+    #[arg(long, value_name = "L", allow_negative_numbers = true)]
+    pub rate_gain: Option<f64>,
+    /// Loop architecture.
+    #[arg(long = "loop", value_enum, default_value_t = LoopFlag::Fig1)]
+    pub loop_kind: LoopFlag,
+    /// Duration (s).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub t_end: Option<f64>,
+    /// Grasp: target force (N).
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 2.7,
+        allow_negative_numbers = true
+    )]
+    pub target: f64,
+    /// Noise seed.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub seed: u64,
+    /// The firmware image (ELF); default the one `bash .ci/cross.sh` builds.
+    #[arg(long, value_name = "ELF")]
+    pub image: Option<PathBuf>,
+    /// The emulator.
+    #[arg(long, value_name = "PROGRAM", default_value = "qemu-system-arm")]
+    pub qemu: PathBuf,
+    /// Count instructions (QEMU -icount shift=0) and report instructions per update.
+    #[arg(long)]
+    pub icount: bool,
+    /// Seconds to wait for any answer from the emulated processor before reporting it hung.
+    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    pub timeout: f64,
+    /// Also run the same scenario in software (SIL) and report whether the traces are identical.
+    #[arg(long)]
+    pub compare: bool,
+    /// Output.
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 /// `dashboard`.

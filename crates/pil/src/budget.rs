@@ -127,10 +127,11 @@ pub fn parse_disassembly(text: &str) -> BTreeMap<String, Function> {
             && !mnemonic.starts_with("bfc")
             && !mnemonic.starts_with("bkpt");
         let cbz = mnemonic.starts_with("cbz") || mnemonic.starts_with("cbnz");
-        if mnemonic.starts_with("bx") || mnemonic.starts_with("blx") {
-            if operands != "lr" && !operands.contains('<') {
-                f.indirect += 1;
-            }
+        if (mnemonic.starts_with("bx") || mnemonic.starts_with("blx"))
+            && operands != "lr"
+            && !operands.contains('<')
+        {
+            f.indirect += 1;
         }
         if (branch || cbz)
             && let Some((target, sym)) = operands.split_once(" <")
@@ -235,7 +236,9 @@ mod tests {
         assert!(u.calls.contains("libm::math::expf::expf"));
         let r = reachable(&f, &["piezogrip_link::device::force_update"]);
         assert!(r.iter().any(|s| is_library_routine(s)));
-        assert!(!is_library_routine("piezogrip_firmware::controller::ForceController::step"));
+        assert!(!is_library_routine(
+            "piezogrip_firmware::controller::ForceController::step"
+        ));
         assert!(is_library_routine("__aeabi_fdiv"));
     }
 

@@ -72,7 +72,9 @@ impl Qemu {
         cmd.args(["-M", "mps2-an386", "-nodefaults", "-display", "none"])
             .args(["-monitor", "none", "-serial", "chardev:link"])
             .arg("-chardev")
-            .arg(format!("socket,id=link,host=127.0.0.1,port={port},nodelay=on"))
+            .arg(format!(
+                "socket,id=link,host=127.0.0.1,port={port},nodelay=on"
+            ))
             .arg("-kernel")
             .arg(&opts.image)
             .stdin(Stdio::null())

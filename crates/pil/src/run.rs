@@ -567,7 +567,11 @@ pub fn run_pil(apparatus: &Apparatus, o: &PilOptions, q: &QemuOptions) -> Result
 /// The first row and column where two traces differ in any bit, if any (or a length mismatch,
 /// reported at the shorter length with column "length").
 pub fn first_difference(a: &Trace, b: &Trace) -> Option<(usize, &'static str)> {
-    let f = |x: &[f64], y: &[f64]| x.iter().zip(y).position(|(p, q)| p.to_bits() != q.to_bits());
+    let f = |x: &[f64], y: &[f64]| {
+        x.iter()
+            .zip(y)
+            .position(|(p, q)| p.to_bits() != q.to_bits())
+    };
     let cols: [(&'static str, &[f64], &[f64]); 10] = [
         ("time", &a.time, &b.time),
         ("reference", &a.reference, &b.reference),
@@ -591,7 +595,12 @@ pub fn first_difference(a: &Trace, b: &Trace) -> Option<(usize, &'static str)> {
             keep(i, name);
         }
     }
-    if let Some(i) = a.direction.iter().zip(&b.direction).position(|(p, q)| p != q) {
+    if let Some(i) = a
+        .direction
+        .iter()
+        .zip(&b.direction)
+        .position(|(p, q)| p != q)
+    {
         keep(i, "direction");
     }
     if let Some(i) = a.contact.iter().zip(&b.contact).position(|(p, q)| p != q) {

@@ -2,6 +2,7 @@
 
 mod analysis;
 mod identify;
+mod pil;
 mod reproduce;
 mod show;
 mod simulate;
@@ -24,6 +25,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Digital(a) => simulate::digital(a),
         Command::Apparatus(a) => simulate::apparatus(a),
         Command::Identify(c) => identify::run(c),
+        Command::Pil(a) => pil::run(a),
         Command::Figures(a) => show::figures_cmd(a),
         Command::Report(a) => show::report_cmd(a),
         Command::Dashboard(a) => {

@@ -1,0 +1,139 @@
+//! `piezogrip pil`: processor in the loop — the firmware image on QEMU's Cortex-M4F in lock step
+//! with the simulated apparatus, summarised as `simulate --controller digital` is.
+
+use crate::args::{PilArgs, finite};
+use crate::cmd::simulate::load_apparatus;
+use crate::error::{CliError, Result, usage_msg};
+use crate::output::{Format, Sink, json};
+use piezogrip_pil::{
+    PilOptions, PilScenario, QemuOptions, default_image, first_difference, run_pil, run_sil,
+};
+use std::time::Duration;
+
+fn pil_error(e: piezogrip_pil::Error) -> CliError {
+    match e {
+        piezogrip_pil::Error::InvalidOption { .. } => CliError::Usage(anyhow::Error::new(e)),
+        piezogrip_pil::Error::Sim(piezogrip_sim::Error::InvalidOption { .. }) => {
+            CliError::Usage(anyhow::Error::new(e))
+        }
+        other => CliError::Failure(anyhow::Error::new(other).context("processor in the loop")),
+    }
+}
+
+pub fn run(a: PilArgs) -> Result<()> {
+    let apparatus = load_apparatus(a.apparatus.as_deref())?;
+    let scenario = PilScenario::parse(&a.scenario).ok_or_else(|| {
+        usage_msg(format!(
+            "--scenario {}: expected force-step, impact or grasp",
+            a.scenario
+        ))
+    })?;
+    let rate = finite("--sample-rate", a.sample_rate)?;
+    let timeout = finite("--timeout", a.timeout)?;
+    if !(timeout > 0.0 && timeout <= 3600.0) {
+        return Err(usage_msg(format!(
+            "--timeout {timeout}: expected a time in (0, 3600] s"
+        )));
+    }
+    let opt = |flag: &str, v: Option<f64>| -> Result<Option<f64>> {
+        v.map(|x| finite(flag, x)).transpose()
+    };
+    let o = PilOptions {
+        scenario,
+        sample_rate: rate,
+        law: a.loop_kind.into(),
+        gain: opt("--gain", a.gain)?,
+        rate_gain: opt("--rate-gain", a.rate_gain)?,
+        t_end: opt("--t-end", a.t_end)?,
+        target: finite("--target", a.target)?,
+        seed: a.seed,
+    };
+    let q = QemuOptions {
+        image: a.image.clone().unwrap_or_else(default_image),
+        qemu: a.qemu.clone(),
+        icount: a.icount,
+        timeout: Duration::from_secs_f64(timeout),
+    };
+    let pil = run_pil(&apparatus, &o, &q).map_err(pil_error)?;
+    let identical = if a.compare {
+        let (sil, _) = run_sil(&apparatus, &o).map_err(pil_error)?;
+        Some(first_difference(&pil.run.trace, &sil.trace))
+    } else {
+        None
+    };
+    let text = match a.output.format {
+        Format::Json => json(&pil.run)?,
+        Format::Csv => {
+            let mut buf = Vec::new();
+            pil.run
+                .trace
+                .write_csv(&mut buf)
+                .map_err(crate::error::failure("cannot format the trace"))?;
+            String::from_utf8(buf).map_err(crate::error::failure("trace is not UTF-8"))?
+        }
+        Format::Text => {
+            let s = &pil.run.summary;
+            let f = |v: Option<f64>, scale: f64, unit: &str| {
+                v.map_or("—".into(), |x| format!("{:.4} {unit}", x * scale))
+            };
+            let mut t = format!(
+                "Scenario {} — power stage {}, controller {}\n",
+                scenario.name(),
+                apparatus.power.kind.name(),
+                pil.run.controller
+            );
+            t.push_str(&format!("setpoint          {}\n", f(s.setpoint, 1.0, "N")));
+            t.push_str(&format!(
+                "peak force        {}\n",
+                f(Some(s.peak_force), 1.0, "N")
+            ));
+            t.push_str(&format!(
+                "final force       {}\n",
+                f(Some(s.final_force), 1.0, "N")
+            ));
+            t.push_str(&format!("overshoot         {}\n", f(s.overshoot, 1.0, "%")));
+            t.push_str(&format!(
+                "rise time         {}\n",
+                f(s.rise_time, 1e3, "ms")
+            ));
+            t.push_str(&format!(
+                "settling time     {}\n",
+                f(s.settling_time, 1e3, "ms")
+            ));
+            t.push_str(&format!("impacts           {}\n", s.impacts));
+            t.push_str(&format!("contact losses    {}\n", s.contact_losses));
+            t.push_str(&format!(
+                "max motor current {}\n",
+                f(Some(s.max_motor_current), 1.0, "A")
+            ));
+            t.push_str(&format!(
+                "{} trace rows (--format csv for the trace)\n",
+                pil.run.trace.len()
+            ));
+            for tr in &pil.transitions {
+                t.push_str(&format!("  {:>8.4} s  {}\n", tr.time, tr.state));
+            }
+            t.push_str(&format!(
+                "processor in the loop: {} samples in {:.2} s wall; controller state {} B\n",
+                pil.samples,
+                pil.wall.as_secs_f64(),
+                pil.state_bytes
+            ));
+            if let Some(n) = pil.budget.instructions_per_update() {
+                t.push_str(&format!(
+                    "update: {n:.1} instructions on average (QEMU -icount, SysTick-bracketed; {} updates, {}–{} ticks of 40)\n",
+                    pil.budget.updates, pil.budget.min, pil.budget.max
+                ));
+            }
+            match identical {
+                Some(None) => t.push_str("trace bit-identical to software in the loop\n"),
+                Some(Some((row, col))) => t.push_str(&format!(
+                    "trace differs from software in the loop: first at row {row}, column {col}\n"
+                )),
+                None => {}
+            }
+            t
+        }
+    };
+    Sink::new(a.output.out, a.output.force).emit(&text)
+}

@@ -1,0 +1,265 @@
+//! The decoder against arbitrary and corrupted input (proptest), and the device's answers.
+//!
+//! Independent checks: a CRC-32 detects every error burst of ≤ 32 bits (a property of any
+//! degree-32 CRC polynomial with a non-zero constant term), so a frame with such a burst in its
+//! content must be refused, whatever the burst; random bytes must never panic the decoder, and
+//! every frame the device is sent gets exactly one answer.
+
+use piezogrip_link::{
+    Command, Decoder, Device, LawCode, LinkError, MAX_ENCODED, Mode, NoMeter, Refusal, Reply,
+    Sample, Setup, encode,
+};
+use proptest::prelude::*;
+
+fn command() -> impl Strategy<Value = Command> {
+    prop_oneof![
+        (
+            any::<u32>(),
+            proptest::option::of(any::<u32>()),
+            any::<u64>()
+        )
+            .prop_map(|(g, p, t)| {
+                Command::Sample(Sample {
+                    strain_gauge: f32::from_bits(g),
+                    pvdf: p.map(f32::from_bits),
+                    now_us: t,
+                })
+            }),
+        any::<u32>().prop_map(|f| Command::SetSetpoint {
+            force: f32::from_bits(f)
+        }),
+        (any::<u32>(), any::<u32>()).prop_map(|(f, d)| Command::Grasp {
+            force: f32::from_bits(f),
+            approach_duty: f32::from_bits(d)
+        }),
+        (any::<bool>(), any::<u32>(), any::<u32>()).prop_map(|(l, k, r)| Command::SetGains {
+            law: if l { LawCode::Fig1 } else { LawCode::Fig23 },
+            gain: f32::from_bits(k),
+            rate_gain: f32::from_bits(r)
+        }),
+        Just(Command::Release),
+        Just(Command::Tare),
+        Just(Command::ResetFault),
+        Just(Command::Budget),
+        any::<u16>().prop_map(|every| Command::TelemetryRate { every }),
+    ]
+}
+
+fn wire(cmd: &Command) -> Vec<u8> {
+    let mut out = [0u8; MAX_ENCODED];
+    let n = encode(cmd, &mut out).unwrap();
+    out[..n].to_vec()
+}
+
+fn decode_all(bytes: &[u8]) -> Vec<Result<Command, LinkError>> {
+    let mut d = Decoder::new();
+    bytes.iter().filter_map(|&b| d.push::<Command>(b)).collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    #[test]
+    fn arbitrary_bytes_never_panic_and_each_frame_is_answered(
+        bytes in proptest::collection::vec(any::<u8>(), 0..600)
+    ) {
+        let frames = decode_all(&bytes);
+        // A frame ends at each zero byte that follows at least one non-zero byte.
+        let mut ends = 0;
+        let mut open = false;
+        for &b in &bytes {
+            if b == 0 { if open { ends += 1; } open = false; } else { open = true; }
+        }
+        prop_assert_eq!(frames.len(), ends);
+        let mut dev = Device::new();
+        for f in frames {
+            let (reply, _) = dev.handle(f, &mut NoMeter);
+            // Unconfigured: nothing but an error, an ack or a budget can come back.
+            prop_assert!(!matches!(reply, Reply::Drive(_) | Reply::Telemetry(_)));
+        }
+    }
+
+    #[test]
+    fn every_command_round_trips(cmd in command()) {
+        let got = decode_all(&wire(&cmd));
+        prop_assert_eq!(got.len(), 1);
+        // Compare by bits: NaN payloads must survive too.
+        let again = wire(got[0].as_ref().unwrap());
+        prop_assert_eq!(again, wire(&cmd));
+    }
+
+    #[test]
+    fn a_burst_of_up_to_32_bits_in_the_content_is_refused(
+        cmd in command(),
+        start in any::<prop::sample::Index>(),
+        pattern in 1u32..,
+        width in 1usize..=32,
+    ) {
+        let w = wire(&cmd);
+        let mut raw = cobs::decode_vec(&w[..w.len() - 1]).unwrap();
+        let bits = raw.len() * 8;
+        let first = start.index(bits - width + 1);
+        // Flip bit `first` and the last bit of the burst, and any pattern in between.
+        let mask = (u64::from(pattern) | 1 | (1u64 << (width - 1))) & ((1u64 << width) - 1);
+        for k in 0..width {
+            if mask >> k & 1 == 1 {
+                let b = first + k;
+                raw[b / 8] ^= 1 << (b % 8);
+            }
+        }
+        let mut corrupted = cobs::encode_vec(&raw);
+        corrupted.push(0);
+        let got = decode_all(&corrupted);
+        prop_assert_eq!(got.len(), 1);
+        prop_assert!(got[0].is_err(), "accepted a corrupted frame: {:?}", got[0]);
+    }
+
+    #[test]
+    fn flipped_bits_on_the_wire_are_never_accepted(
+        cmd in command(),
+        flips in proptest::collection::vec(any::<prop::sample::Index>(), 1..4),
+    ) {
+        let mut w = wire(&cmd);
+        let n = w.len() - 1; // keep the final delimiter
+        let mut changed = false;
+        for f in &flips {
+            let b = f.index(n * 8);
+            w[b / 8] ^= 1 << (b % 8);
+            changed = true;
+        }
+        prop_assume!(changed && w != wire(&cmd));
+        for r in decode_all(&w) {
+            prop_assert!(r.is_err(), "accepted {:?} from a corrupted frame of {:?}", r, cmd);
+        }
+    }
+}
+
+fn setup(mode: Mode) -> Setup {
+    Setup::from_config(mode, &piezogrip_firmware::ControllerConfig::thesis_test1())
+}
+
+#[test]
+fn commands_are_refused_by_state_and_each_answered() {
+    let mut d = Device::new();
+    let s = Command::Sample(Sample {
+        strain_gauge: 2.5,
+        pvdf: Some(0.0),
+        now_us: 0,
+    });
+    let refused = |r: Reply| match r {
+        Reply::Error(LinkError::Refused { reason, .. }) => Some(reason),
+        _ => None,
+    };
+    assert_eq!(
+        refused(d.command(s, &mut NoMeter).0),
+        Some(Refusal::NotConfigured)
+    );
+    assert_eq!(
+        refused(
+            d.command(
+                Command::Configure(setup(Mode::Force { setpoint: 0.45 })),
+                &mut NoMeter
+            )
+            .0
+        ),
+        None
+    );
+    assert_eq!(
+        refused(d.command(Command::Release, &mut NoMeter).0),
+        Some(Refusal::WrongMode)
+    );
+    // A sample gives a drive; 2.5 V is 0 N against a 0.45 N setpoint: closing.
+    match d.command(s, &mut NoMeter).0 {
+        Reply::Drive(o) => {
+            assert!(o.close && o.duty > 0.0 && o.fault.is_none());
+        }
+        other => panic!("{other:?}"),
+    }
+    // A NaN gauge reading latches a fault: motor off, and grasping is refused by fault code.
+    let bad = Command::Sample(Sample {
+        strain_gauge: f32::NAN,
+        pvdf: Some(0.0),
+        now_us: 1000,
+    });
+    match d.command(bad, &mut NoMeter).0 {
+        Reply::Drive(o) => assert_eq!((o.duty, o.fault), (0.0, Some(4))),
+        other => panic!("{other:?}"),
+    }
+    // Bad gains name the parameter.
+    let r = d
+        .command(
+            Command::SetGains {
+                law: LawCode::Fig1,
+                gain: -1.0,
+                rate_gain: 0.0,
+            },
+            &mut NoMeter,
+        )
+        .0;
+    assert_eq!(refused(r), Some(Refusal::Invalid(1)));
+    let msg = match r {
+        Reply::Error(e) => e.to_string(),
+        _ => String::new(),
+    };
+    assert!(msg.contains("`gain`"), "{msg}");
+    // Grasp mode refuses force-mode setpoints and grasps while faulted.
+    let mut g = Device::new();
+    g.command(Command::Configure(setup(Mode::Grasp)), &mut NoMeter);
+    assert_eq!(
+        refused(
+            g.command(Command::SetSetpoint { force: 1.0 }, &mut NoMeter)
+                .0
+        ),
+        Some(Refusal::WrongMode)
+    );
+    g.command(bad, &mut NoMeter);
+    assert_eq!(
+        refused(
+            g.command(
+                Command::Grasp {
+                    force: 2.0,
+                    approach_duty: 0.3
+                },
+                &mut NoMeter
+            )
+            .0
+        ),
+        Some(Refusal::Faulted(4))
+    );
+    assert!(matches!(
+        g.command(Command::ResetFault, &mut NoMeter).0,
+        Reply::Ack(_)
+    ));
+    assert!(matches!(
+        g.command(
+            Command::Grasp {
+                force: 2.0,
+                approach_duty: 0.3
+            },
+            &mut NoMeter
+        )
+        .0,
+        Reply::Ack(_)
+    ));
+}
+
+#[test]
+fn telemetry_comes_at_its_rate() {
+    let mut d = Device::new();
+    d.command(
+        Command::Configure(setup(Mode::Force { setpoint: 1.0 })),
+        &mut NoMeter,
+    );
+    d.command(Command::TelemetryRate { every: 4 }, &mut NoMeter);
+    let n = (0..40u64)
+        .filter(|k| {
+            let s = Sample {
+                strain_gauge: 2.5,
+                pvdf: Some(0.0),
+                now_us: k * 1000,
+            };
+            d.command(Command::Sample(s), &mut NoMeter).1.is_some()
+        })
+        .count();
+    assert_eq!(n, 10);
+}
