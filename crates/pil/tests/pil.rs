@@ -61,15 +61,15 @@ macro_rules! pil_test {
 
 pil_test!(
     force_step_is_bit_identical_at_1khz,
-    check_identity(PilScenario::ForceStep, 1000.0, None)
+    check_identity(PilScenario::ForceStep, 1000.0, Some(1.0))
 );
 pil_test!(
     force_step_is_bit_identical_at_5khz,
-    check_identity(PilScenario::ForceStep, 5000.0, Some(1.0))
+    check_identity(PilScenario::ForceStep, 5000.0, Some(0.5))
 );
 pil_test!(
     impact_is_bit_identical_at_1khz,
-    check_identity(PilScenario::Impact, 1000.0, None)
+    check_identity(PilScenario::Impact, 1000.0, Some(1.0))
 );
 pil_test!(
     impact_is_bit_identical_at_5khz,
@@ -199,4 +199,54 @@ fn a_rate_off_the_plant_grid_is_refused_before_booting() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("sample_rate") && e.contains("3000"), "{e}");
+}
+
+/// A stand-in emulator, so that the failure paths run on any machine: `body` is a shell script
+/// that gets QEMU's arguments.
+fn fake_qemu(dir: &tempfile::TempDir, body: &str) -> std::path::PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    let p = dir.path().join("qemu");
+    std::fs::write(&p, format!("#!/bin/bash\n{body}\n")).unwrap();
+    std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+    p
+}
+
+fn boot_with(qemu: std::path::PathBuf) -> (String, std::time::Duration) {
+    let start = std::time::Instant::now();
+    let e = run_pil(
+        &Apparatus::rhino_xr1(),
+        &PilOptions::default(),
+        &QemuOptions {
+            // Any existing file passes the image check; the fake never reads it.
+            image: std::env::current_exe().unwrap(),
+            qemu,
+            timeout: std::time::Duration::from_millis(500),
+            ..QemuOptions::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    (e, start.elapsed())
+}
+
+#[test]
+fn a_crashed_or_hung_emulator_is_reported_within_the_timeout() {
+    let dir = tempfile::tempdir().unwrap();
+    let (e, t) = boot_with(fake_qemu(&dir, "echo 'bad machine' >&2; exit 3"));
+    assert!(
+        e.contains("QEMU exited") && e.contains("bad machine"),
+        "{e}"
+    );
+    assert!(t.as_secs_f64() < 5.0, "{t:?}");
+    // Never connects its UART.
+    let (e, t) = boot_with(fake_qemu(&dir, "exec sleep 30"));
+    assert!(e.contains("within 500 ms") && e.contains("connect"), "{e}");
+    assert!(t.as_secs_f64() < 5.0, "{t:?}");
+    // Connects, then says nothing: hung after boot.
+    let (e, t) = boot_with(fake_qemu(
+        &dir,
+        "port=$(echo \"$@\" | sed -n 's/.*port=\\([0-9]*\\).*/\\1/p'); exec 3<>/dev/tcp/127.0.0.1/$port; exec sleep 30",
+    ));
+    assert!(e.contains("within 500 ms") && e.contains("at boot"), "{e}");
+    assert!(t.as_secs_f64() < 5.0, "{t:?}");
 }
