@@ -91,8 +91,62 @@ pub struct Function {
     pub calls: BTreeSet<String>,
     /// Indirect branches (other than the return).
     pub indirect: usize,
-    /// Backward branches within the function (loops).
+    /// Backward branches within the function (a loop, or only a block placed out of order).
     pub backward: usize,
+    /// Σ [`cycle_bound`] over its instructions: a bound on one pass through it, if no loop in it
+    /// iterates.
+    pub cycles: u64,
+}
+
+/// An upper bound on an instruction's Cortex-M4 cycles, from the Cortex-M4 Technical Reference
+/// Manual's instruction timings (ARM DDI 0439, §3.3, and the FPU's §7.2): branches 1 + 3 for the
+/// pipeline refill, loads 2, multiple loads/stores and pushes 1 + N (N registers), +3 when one
+/// pops the PC, `sdiv`/`udiv` 12, `vdiv`/`vsqrt` 14, multiply-accumulate FP 3, single FP
+/// load/store 2, core↔FP moves 2, everything else 1.
+pub fn cycle_bound(mnemonic: &str, operands: &str) -> u32 {
+    let m = mnemonic.split('.').next().unwrap_or(mnemonic);
+    let regs = || {
+        operands
+            .split_once('{')
+            .and_then(|(_, r)| r.split_once('}'))
+            .map_or(1, |(r, _)| {
+                r.split(',')
+                    .map(|x| match x.trim().split_once('-') {
+                        Some((a, b)) => {
+                            let n = |s: &str| s.trim_start_matches(['r', 's', 'd']).parse::<u32>();
+                            match (n(a), n(b)) {
+                                (Ok(a), Ok(b)) if b >= a => b - a + 1,
+                                _ => 1,
+                            }
+                        }
+                        None => 1,
+                    })
+                    .sum::<u32>()
+            })
+    };
+    match m {
+        "vdiv" | "vsqrt" => 14,
+        "sdiv" | "udiv" => 12,
+        "vmla" | "vmls" | "vnmla" | "vnmls" | "vfma" | "vfms" | "vfnma" | "vfnms" => 3,
+        "vldr" | "vstr" => 2,
+        "vpush" | "vpop" | "vldmia" | "vstmia" | "vldmdb" | "vstmdb" | "vldm" | "vstm" => {
+            1 + regs()
+        }
+        "vmov" if operands.contains('r') && operands.contains('s') => 2,
+        "push" | "stmia" | "stmdb" | "stm" | "ldm" | "ldmia" | "ldmdb" => 1 + regs(),
+        "pop" => 1 + regs() + if operands.contains("pc") { 3 } else { 0 },
+        "cbz" | "cbnz" | "bl" | "blx" | "bx" => 4,
+        _ if m.starts_with("ldr") => 2 + if operands.starts_with("pc") { 3 } else { 0 },
+        _ if m.starts_with('b')
+            && !m.starts_with("bic")
+            && !m.starts_with("bfi")
+            && !m.starts_with("bfc")
+            && !m.starts_with("bkpt") =>
+        {
+            4
+        }
+        _ => 1,
+    }
 }
 
 /// Parses `objdump -d -C` output into functions by symbol.
@@ -121,6 +175,7 @@ pub fn parse_disassembly(text: &str) -> BTreeMap<String, Function> {
         let operands = fields.get(3).map_or("", |s| s.trim());
         let f = out.entry(name.clone()).or_default();
         f.instructions += 1;
+        f.cycles += u64::from(cycle_bound(mnemonic, operands));
         let branch = mnemonic.starts_with('b')
             && !mnemonic.starts_with("bic")
             && !mnemonic.starts_with("bfi")
@@ -240,6 +295,18 @@ mod tests {
             "piezogrip_firmware::controller::ForceController::step"
         ));
         assert!(is_library_routine("__aeabi_fdiv"));
+        // push 1+5, bne 4, bl 4, beq 4, bx 4.
+        assert_eq!(u.cycles, 6 + 4 + 4 + 4 + 4);
+    }
+
+    #[test]
+    fn cycle_bounds_follow_the_trm() {
+        assert_eq!(cycle_bound("vdiv.f32", "s0, s1, s2"), 14);
+        assert_eq!(cycle_bound("vadd.f32", "s0, s1, s2"), 1);
+        assert_eq!(cycle_bound("vpush", "{d8-d11}"), 5);
+        assert_eq!(cycle_bound("pop.w", "{r4, r5, r6, r7, r8, pc}"), 1 + 6 + 3);
+        assert_eq!(cycle_bound("ldr", "r0, [r1, #4]"), 2);
+        assert_eq!(cycle_bound("vmov", "r0, s0"), 2);
     }
 
     #[test]

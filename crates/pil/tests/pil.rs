@@ -154,6 +154,22 @@ pil_test!(update_path_calls_no_soft_float_or_libm_routine, {
         assert_eq!(f.indirect, 0, "{name} has an indirect branch");
     }
     assert!(path.contains_key("piezogrip_link::device::force_update"));
+    // Cycle estimate (method in `budget::cycle_bound`): the force path is one function; the
+    // grasp path is `grasp_update` plus the controller's `step`. One pass through every
+    // instruction of the path bounds one update's cycles while no loop iterates (the measured
+    // dynamic count, ≈ 260, is below the static count, so none runs long).
+    let force = &path["piezogrip_link::device::force_update"];
+    let grasp: u64 = path
+        .iter()
+        .filter(|(k, _)| k.as_str() != "piezogrip_link::device::force_update")
+        .map(|(_, f)| f.cycles)
+        .sum();
+    for (what, c) in [("force", force.cycles), ("grasp", grasp)] {
+        let us = c as f64 / 168.0;
+        eprintln!("{what} update: ≤ {c} cycles by the TRM timings, {us:.2} µs at 168 MHz");
+        // 200 µs is the 5 kHz sample period: the update must fit far inside it.
+        assert!(us < 20.0, "{what}: {us} µs");
+    }
 });
 
 #[test]
