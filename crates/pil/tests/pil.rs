@@ -6,9 +6,12 @@
 //!
 //! The reference is independent of the emulated processor: the same firmware source compiled for
 //! x86-64 and called in-process by the simulator (`run_sil`). IEEE-754 single precision is exact
-//! and Rust does not contract `a*b + c` into a fused multiply-add on either target, and both use
-//! the `libm` crate's `expf` (num-traits' `libm` feature, no `std`), so the traces must agree in
-//! every bit.
+//! and Rust does not contract `a*b + c` into a fused multiply-add on either target, so the traces
+//! must agree in every bit — except through `expf`, the one transcendental function the firmware
+//! calls (at construction: filter and bumpless coefficients). The image uses the `libm` crate's
+//! (num-traits without `std`), the host build the system's (the workspace enables num-traits'
+//! `std`); `expf_agrees_on_the_firmware_coefficients` isolates that difference and shows it is
+//! none at the arguments used.
 
 use piezogrip_pil::budget::{is_library_routine, sizes, update_path};
 use piezogrip_pil::{
@@ -265,4 +268,21 @@ fn a_crashed_or_hung_emulator_is_reported_within_the_timeout() {
     ));
     assert!(e.contains("within 500 ms") && e.contains("at boot"), "{e}");
     assert!(t.as_secs_f64() < 5.0, "{t:?}");
+}
+
+/// The firmware's `expf` arguments at 1 and 5 kHz: the derivative low-pass (100 Hz) and the PVDF
+/// drift high-pass (0.1 Hz), −2π·f·T in f32, and the bumpless decay −T/0.05 s. On both the
+/// host's `f32::exp` and the image's `libm::expf` must give the same bits, or the PIL and SIL
+/// traces could differ for this reason alone.
+#[test]
+fn expf_agrees_on_the_firmware_coefficients() {
+    for t in [1e-3f32, 2e-4] {
+        for x in [
+            -(100.0f32 * core::f32::consts::TAU) * t,
+            -(0.1f32 * core::f32::consts::TAU) * t,
+            -t / 0.05,
+        ] {
+            assert_eq!(x.exp().to_bits(), libm::expf(x).to_bits(), "expf({x})");
+        }
+    }
 }
