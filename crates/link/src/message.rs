@@ -142,7 +142,9 @@ pub enum Command {
         /// ℓ, V/V.
         rate_gain: f32,
     },
-    /// New supervisor force limit, N; only while the motor is idle (rebuilds the controller).
+    /// New supervisor force limit, N: grasp mode, while the sequencer is idle (Open, Hold,
+    /// Stopped, Faulted; it rebuilds the sequencer). Refused as `Busy` otherwise and in force
+    /// mode, whose loop never idles: reconfigure it with [`Command::Configure`].
     SetLimits {
         /// Force limit, N, in (0, 25].
         force_limit: f32,
