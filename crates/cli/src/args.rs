@@ -69,30 +69,30 @@ pub struct PilArgs {
         long,
         value_name = "HZ",
         default_value_t = 1000.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub sample_rate: f64,
-    /// Apparatus (gripper) file (TOML); default the Rhino XR-1.
-    #[arg(long, alias = "gripper", value_name = "FILE")]
-    pub apparatus: Option<PathBuf>,
+    /// The apparatus.
+    #[command(flatten)]
+    pub apparatus: ApparatusFileArgs,
     /// Feedforward gain K (V/V). Default 300.
-    #[arg(long, value_name = "K", allow_negative_numbers = true)]
+    #[arg(long, value_name = "K", allow_hyphen_values = true)]
     pub gain: Option<f64>,
     /// Rate gain ℓ (V/V). Default 25.
-    #[arg(long, value_name = "L", allow_negative_numbers = true)]
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
     pub rate_gain: Option<f64>,
     /// Loop architecture.
-    #[arg(long = "loop", value_enum, default_value_t = LoopFlag::Fig1)]
-    pub loop_kind: LoopFlag,
+    #[command(flatten)]
+    pub loop_kind: LoopArgs,
     /// Duration (s).
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub t_end: Option<f64>,
     /// Grasp: target force (N).
     #[arg(
         long,
         value_name = "N",
         default_value_t = 2.7,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub target: f64,
     /// Noise seed.
@@ -977,6 +977,7 @@ impl Command {
                     v.push(("--out", p.clone(), a.force));
                 }
             }
+            Command::Pil(a) => both(&a.output, None),
             Command::Figures(_) | Command::Report(_) | Command::Dashboard(_) => {}
         }
         v

@@ -21,7 +21,7 @@ fn pil_error(e: piezogrip_pil::Error) -> CliError {
 }
 
 pub fn run(a: PilArgs) -> Result<()> {
-    let apparatus = load_apparatus(a.apparatus.as_deref())?;
+    let apparatus = load_apparatus(a.apparatus.path.as_deref())?;
     let scenario = PilScenario::parse(&a.scenario).ok_or_else(|| {
         usage_msg(format!(
             "--scenario {}: expected force-step, impact or grasp",
