@@ -29,8 +29,12 @@ def test_simulate_force_step_returns_arrays_and_summary():
     assert np.all(np.diff(tr["time"]) > 0)
     s = r["summary"]
     # G(s) has an integrator (eq. (3)): the loop settles at the setpoint, 2.7 N (§4.1, Test 1).
-    assert s["setpoint"] == pytest.approx(2.7, rel=1e-6)
+    # The reference steps to 60 mV at the adder's 22 mV/N (§2.4).
+    assert s["setpoint"] == pytest.approx(0.060 / 0.022, rel=1e-9)
+    # Friction and the dead zone leave a small error on the apparatus; linearized, none.
     assert s["final_force"] == pytest.approx(s["setpoint"], rel=0.05)
+    lin = pg.simulate("force-step", pg.Apparatus().linearized(), seed=1, t_end=3.0)
+    assert lin["summary"]["final_force"] == pytest.approx(s["setpoint"], rel=1e-4)
     assert np.all((tr["duty"] >= 0) & (tr["duty"] <= 1))
     # Deterministic: the same seed gives the same trace.
     again = pg.simulate("force-step", seed=1, t_end=1.0)
@@ -92,24 +96,29 @@ def test_sweep_frame_when_pandas_is_installed():
 
 def test_identify_plant_recovers_the_system_scipy_simulated():
     signal_ = pytest.importorskip("scipy.signal")
-    # Eq. (3)'s form with time constants well inside the record (ident's README: they must be).
-    num = 40.0 * np.poly([-3.0])
-    den = np.poly([0.0, -4.0, -8.0, -12.0])
-    t = np.linspace(0.0, 3.0, 3001)
-    u = np.where(t >= 0.5, 1.0, 0.0)
-    _, y, _ = signal_.lsim((num, den), u, t)
+    # Eq. (3) simulated by scipy (zero-order hold on a 1 ms grid, step at 0.1 s).
+    num = 830.0 * np.poly([-5.2])
+    den = np.poly([0.0, -100.0, -50.0, -15.0])
+    t = np.round(np.arange(0.0, 2.1, 1e-3), 12)
+    u = np.where(t >= 0.1 - 1e-9, 1.0, 0.0)
+    _, y, _ = signal_.lsim((num, den), u, t, interp=False)
     fit = pg.identify_plant(t, u, y)
     poles = sorted(p[0] for p in fit["poles"])
-    assert np.allclose(poles, [-12.0, -8.0, -4.0, 0.0], atol=0.05)
-    assert fit["fit"]["r_squared"] > 0.9999
+    assert np.allclose(poles, [-100.0, -50.0, -15.0, 0.0], rtol=1e-6, atol=1e-9)
+    assert fit["zeros"][0][0] == pytest.approx(-5.2, rel=1e-6)
+    assert fit["fit"]["r2"] > 1 - 1e-9
     assert isinstance(fit["tf"], pg.TransferFunction)
-    assert "std_errors" in fit
-    # Noise gives non-zero standard errors and a fit within a few of them.
+    assert fit["records"][0]["trigger_time"] == pytest.approx(0.1, abs=1e-9)
+    # With noise: standard errors from the Cramer-Rao bound, and the true poles within 3 of them.
     rng = np.random.default_rng(3)
     yn = y + rng.normal(scale=1e-3 * np.max(np.abs(y)), size=y.size)
     fn = pg.identify_plant(t, u, yn)
+    got = sorted(fn["poles"], key=lambda p: p[0])
     se = fn["std_errors"]["poles"]
-    assert all(e is None or e > 0 for e in se)
+    order = np.argsort([p[0] for p in fn["poles"]])
+    for true, p, i in zip([-100.0, -50.0, -15.0], got[:3], order[:3]):
+        assert se[i] is not None and se[i] > 0
+        assert abs(p[0] - true) <= 3 * se[i], (p, true, se[i])
 
 
 def test_force_controller_follows_its_documented_law():
@@ -141,12 +150,12 @@ def test_co_simulation_with_a_python_plant():
     h, u = 2e-5, 0.0
     for step in range(int(1.5 / h)):
         if step % 50 == 0:
-            f_sig = float(C @ x)  # force signal, V at 22 mV/N
+            f_sig = (C @ x).item()  # force signal, V at 22 mV/N
             gauge = 2.5 + 0.044 * f_sig / 0.022
             out = c.update(gauge, None, step * 20)
             u = out.direction * out.duty * 15.0
         x = x + h * (A @ x + B * u)
-    assert float(C @ x) / 0.022 == pytest.approx(2.7, rel=0.02)
+    assert (C @ x).item() / 0.022 == pytest.approx(2.7, rel=0.02)
 
 
 def test_gil_is_released_during_a_long_sweep():

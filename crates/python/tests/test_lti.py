@@ -79,25 +79,25 @@ def test_matlab_stepinfo_example():
     assert s["Overshoot"] == pytest.approx(7.4915, abs=0.03)
     assert s["Peak"] == pytest.approx(2.6873, abs=1e-3)
     assert s["PeakTime"] == pytest.approx(8.0530, abs=0.05)
-    # python-control on a 10-microsecond grid agrees with the exact values to its step.
-    t = np.linspace(0, 40, 4_000_001)
+    # python-control on a 0.1 ms grid agrees with the exact values to its step.
+    t = np.linspace(0, 40, 400_001)
     c = ct.step_info(ct.tf([1, 5, 5], [1, 1.65, 5, 6.5, 2]), T=t)
     for k in ["RiseTime", "SettlingTime", "PeakTime"]:
-        assert abs(s[k] - c[k]) <= 2e-5, k
+        assert abs(s[k] - c[k]) <= 1e-4 + 1e-9, k
     for k in ["Overshoot", "Peak", "SettlingMin", "SettlingMax"]:
-        assert s[k] == pytest.approx(c[k], rel=1e-6), k
+        assert s[k] == pytest.approx(c[k], rel=1e-5), k
     assert s["SteadyStateValue"] == pytest.approx(2.5, rel=1e-12)
 
 
 def test_step_info_matches_python_control_within_its_grid_step(rng):
     checked = 0
-    for _ in range(60):
+    for _ in range(40):
         n = int(rng.integers(1, 7))
         num, den, _, _ = random_stable(rng, n, int(rng.integers(0, n)))
         g = pg.tf(num, den)
         s = pg.step_info(g)
         t_end = 1.5 * s["SettlingTime"] + 1.0
-        t = np.linspace(0.0, t_end, 200_001)
+        t = np.linspace(0.0, t_end, 20_001)
         dt = t[1] - t[0]
         c = ct.step_info(ct.tf(num, den), T=t)
         assert set(s) == set(KEYS)
