@@ -429,6 +429,11 @@ fn dc_gain(sys: &Bound<'_, PyAny>) -> PyResult<f64> {
     Ok(as_tf(sys, "sys")?.dc_gain())
 }
 
+/// `(times, outputs)` as numpy arrays.
+type Series<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+/// `(roots, gains)` of a root locus as numpy arrays.
+type Locus<'py> = (Bound<'py, PyArray2<Complex64>>, Bound<'py, PyArray1<f64>>);
+
 /// Strictly increasing finite times, named `name`.
 fn check_times(t: &[f64], name: &str) -> PyResult<()> {
     if let Some(i) = (1..t.len()).find(|&i| t[i] <= t[i - 1]) {
@@ -471,7 +476,7 @@ fn step_response<'py>(
     T: Option<&Bound<'py, PyAny>>,
     t: Option<&Bound<'py, PyAny>>,
     T_num: Option<usize>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<Series<'py>> {
     let py = sys.py();
     let g = as_tf(sys, "sys")?;
     let model = model_of(&g)?;
@@ -666,7 +671,7 @@ fn margin(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64, f64, f64)> {
 fn root_locus<'py>(
     sys: &Bound<'py, PyAny>,
     gains: Option<&Bound<'py, PyAny>>,
-) -> PyResult<(Bound<'py, PyArray2<Complex64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<Locus<'py>> {
     let py = sys.py();
     let l = as_tf(sys, "sys")?;
     let ks: Vec<f64> = match gains {

@@ -171,7 +171,7 @@ def test_gil_is_released_during_a_long_sweep():
     th.start()
     time.sleep(0.02)
     t0 = time.perf_counter()
-    pg.sweep(np.linspace(50, 1200, 150), np.linspace(0, 80, 150))
+    pg.sweep(np.linspace(50, 1200, 250), np.linspace(0, 80, 250))
     t1 = time.perf_counter()
     stop.set()
     th.join()
