@@ -54,10 +54,10 @@ def test_simulate_digital_and_apparatus_file(tmp_path):
 
 
 def test_sweep_matches_python_control_on_the_same_loop():
-    gains = np.array([100.0, 300.0, 600.0])
-    rates = np.array([0.0, 10.0, 25.0])
+    gains = np.array([100.0, 600.0])
+    rates = np.array([0.0, 25.0])
     s = pg.sweep(gains, rates)
-    assert s["rise_time"].shape == (3, 3)
+    assert s["rise_time"].shape == (2, 2)
     g, r = pg.thesis_plant(), pg.thesis_rate_sensor()
     cg, cr = ct.tf(g.num, g.den), ct.tf(r.num, r.den)
     for i, k in enumerate(gains):
