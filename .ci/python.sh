@@ -12,10 +12,14 @@ source "$venv/bin/activate"
 python -m pip install -q --upgrade pip
 python -m pip install -q maturin pytest numpy scipy control pandas
 
-echo "== python: building the wheel (maturin, release, abi3)"
+# CI builds the wheel with the workspace's dev profile (optimised numerics, see Cargo.toml), so
+# that it reuses what the test build compiled instead of building every crate again in release;
+# a release wheel (the default, `pip install ./crates/python`) is what the benchmarks measure.
+echo "== python: building the wheel (maturin, abi3, profile ${PIEZOGRIP_WHEEL_PROFILE:-dev})"
 wheels="$(mktemp -d)"
 start=$(date +%s)
-python -m pip wheel -q --no-deps ./crates/python -w "$wheels"
+MATURIN_PEP517_ARGS="--profile ${PIEZOGRIP_WHEEL_PROFILE:-dev}" \
+  python -m pip wheel -q --no-deps ./crates/python -w "$wheels"
 echo "   wheel built in $(( $(date +%s) - start )) s: $(ls "$wheels")"
 python -m pip install -q --no-index --find-links "$wheels" piezogrip
 
