@@ -53,6 +53,8 @@ use crate::linkage::{Linkage, Object};
 use crate::motor::Motor;
 use crate::power::{PowerStage, PowerStageKind};
 use crate::pvdf::PvdfSensor;
+use crate::shear::ShearParams;
+use crate::slip::SlipParams;
 use serde::{Deserialize, Serialize};
 
 /// Integration settings.
@@ -119,6 +121,12 @@ pub struct Apparatus {
     pub pvdf: PvdfSensor,
     /// Integration settings.
     pub simulation: SimulationParams,
+    /// The held object's friction contact (optional section; defaults when absent).
+    #[serde(default)]
+    pub slip: SlipParams,
+    /// The film's shear channel (optional section; defaults when absent).
+    #[serde(default)]
+    pub shear: ShearParams,
 }
 
 impl Default for Apparatus {
@@ -142,6 +150,8 @@ impl Apparatus {
             gauge: StrainGauge::default(),
             pvdf: PvdfSensor::default(),
             simulation: SimulationParams::default(),
+            slip: SlipParams::default(),
+            shear: ShearParams::default(),
         }
     }
 
@@ -201,6 +211,8 @@ impl Apparatus {
         self.object.validate("object")?;
         self.gauge.validate("gauge")?;
         self.pvdf.validate("pvdf")?;
+        self.slip.validate("slip")?;
+        self.shear.validate("shear")?;
         let s = &self.simulation;
         check::positive("simulation", "dt", s.dt, 1e-3, "s")?;
         check::positive("simulation", "noise_rate", s.noise_rate, 1e7, "Hz")?;

@@ -19,6 +19,8 @@
 //! | [`linkage`] | §2.1, §2.4, eq. (3) | compliance, jaw, stiffening Zener object, contact, 25 N limit |
 //! | [`gauge`] | §2.2, §2.4 | TP 4010: 44 mV/N on 2.5 V, bandwidth, noise |
 //! | [`pvdf`] | §2.3, §3.2, eq. (4) | film + 1 MΩ/10 pF network + buffer, surface mode, drift |
+//! | [`slip`] | §5.2.2 | object mass, tangential load, pads with Coulomb–Stribeck stick–slip, incipient/gross slip |
+//! | [`shear`] | §5.2.2, §3.2 | the film's shear channel, PWM pickup, noise |
 //! | [`apparatus`] | — | the apparatus file, validation, the linearized rig |
 //! | [`plant`] | — | the fixed-step state machine |
 //!
@@ -38,6 +40,8 @@ pub mod plant;
 pub mod power;
 pub mod pvdf;
 pub mod reference;
+pub mod shear;
+pub mod slip;
 
 pub use apparatus::{Apparatus, SimulationParams};
 pub use electronics::Electronics;
@@ -50,3 +54,5 @@ pub use plant::{Drive, Initial, Plant, Readings};
 pub use power::{PowerStage, PowerStageKind};
 pub use pvdf::PvdfSensor;
 pub use reference::Reference;
+pub use shear::{ShearFilm, ShearParams};
+pub use slip::{Arm, PullProfile, SlipContact, SlipParams, SlipReadings};
