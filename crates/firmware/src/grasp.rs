@@ -33,6 +33,16 @@
 //!   timeout, and the `stalled` / `reached_goal` flags of a ROS 2 gripper command result.
 //!
 //! The supervisor runs in every state, so the force limit, rails and watchdog hold throughout.
+//!
+//! **Lift, hold and put down (after Romano et al., IEEE T-RO 27(6), 2011).** Once the force is
+//! on target, [`Grasp::lift`] enters [`GraspState::Lift`] — Romano's *LiftAndHold*: the law
+//! regulates the target while the arm lifts and carries the object, and the slip reflex is
+//! armed: a slip reported through [`Grasp::update_with_slip`] (from a
+//! [`SlipDetector`](crate::slip::SlipDetector)) raises the target by the [`ReflexConfig`]
+//! (`target × factor + step`, capped at the force limit) and the new target is then held.
+//! [`Grasp::place`] enters [`GraspState::Place`] — Romano's *Replace*: the law still regulates,
+//! the reflex is disarmed (the table taking the load is not a slip); `release()` opens. The
+//! status reports `slipped`, `slip_count` and the `extra_force` the reflex added.
 
 use num_traits::Float;
 use piezogrip_units::{Newtons, Seconds, Volts};
@@ -40,6 +50,7 @@ use piezogrip_units::{Newtons, Seconds, Volts};
 use crate::conditioning::{ADDER_VOLTS_PER_NEWTON, RATE_SENSOR_SLOPE};
 use crate::controller::{Controller, ControllerConfig, ForceController, Output, Readings};
 use crate::error::{Error, at_least, at_most, non_negative, positive};
+use crate::slip::ReflexConfig;
 use crate::supervisor::Fault;
 
 /// The sequencer's state.
@@ -60,6 +71,11 @@ pub enum GraspState {
     Release,
     /// Motor off after a timeout or a reset, waiting for the host.
     Stopped,
+    /// Lifted and carried (Romano's LiftAndHold): the law regulates the target, the slip reflex
+    /// is armed.
+    Lift,
+    /// Being put down (Romano's Replace): the law regulates, the reflex is disarmed.
+    Place,
     /// A fault is latched; motor off until [`Grasp::reset`].
     Faulted,
 }
@@ -96,6 +112,12 @@ pub struct GraspStatus {
     pub reached_goal: bool,
     /// Number of state changes since construction (wrapping), so a polling host sees missed ones.
     pub transitions: u32,
+    /// A slip was reported while lifted since the last [`Grasp::start`].
+    pub slipped: bool,
+    /// Slips reported while lifted since the last [`Grasp::start`] (wrapping).
+    pub slip_count: u32,
+    /// How far the reflex has raised the force target above the one [`Grasp::start`] set, N.
+    pub extra_force: Newtons<f32>,
 }
 
 /// The sequencer's parameters.
@@ -130,6 +152,8 @@ pub struct GraspConfig {
     /// Release lasts this long, s, > 0 (no position sensor: the jaws open for a set time).
     /// Default 0.5 s.
     pub release_time: Seconds<f32>,
+    /// The slip reflex of the Lift state.
+    pub reflex: ReflexConfig,
 }
 
 impl Default for GraspConfig {
@@ -147,6 +171,7 @@ impl Default for GraspConfig {
             hold_band: Newtons(0.3),
             release_duty: 0.5,
             release_time: Seconds(0.5),
+            reflex: ReflexConfig::default(),
         }
     }
 }
@@ -177,6 +202,7 @@ impl GraspConfig {
         let duty = positive("release_duty", self.release_duty)?;
         at_most("release_duty", duty, 1.0)?;
         positive("release_time", self.release_time.0)?;
+        self.reflex.validate()?;
         Ok(())
     }
 }
@@ -202,6 +228,9 @@ pub struct Grasp {
     force_timeout_us: u64,
     release_us: u64,
     settle_since: Option<u64>,
+    reflex: ReflexConfig,
+    /// The present force target, raised by the reflex, N.
+    lift_target: f32,
     status: GraspStatus,
 }
 
@@ -226,6 +255,8 @@ impl Grasp {
             force_timeout_us: micros(config.force_timeout),
             release_us: micros(config.release_time),
             settle_since: None,
+            reflex: config.reflex,
+            lift_target: 0.0,
             status: GraspStatus {
                 state: GraspState::Open,
                 since_us: None,
@@ -237,6 +268,9 @@ impl Grasp {
                 stalled: false,
                 reached_goal: false,
                 transitions: 0,
+                slipped: false,
+                slip_count: 0,
+                extra_force: Newtons(0.0),
             },
         })
     }
@@ -255,12 +289,20 @@ impl Grasp {
             self.controller.config().supervisor.force_limit.0,
         )?;
         self.status.target = Newtons(t);
+        self.lift_target = t;
+        self.status.slipped = false;
+        self.status.slip_count = 0;
+        self.status.extra_force = Newtons(0.0);
         self.status.timeout = None;
         self.status.stalled = false;
         self.status.reached_goal = false;
         self.settle_since = None;
         match self.status.state {
-            GraspState::Contact | GraspState::ForceControl | GraspState::Hold => {
+            GraspState::Contact
+            | GraspState::ForceControl
+            | GraspState::Hold
+            | GraspState::Lift
+            | GraspState::Place => {
                 self.controller.set_setpoint(Newtons(t));
                 self.enter(GraspState::ForceControl, None);
             }
@@ -294,6 +336,49 @@ impl Grasp {
         }
     }
 
+    /// Lift (Romano's LiftAndHold): from ForceControl or Hold, regulate the target with the slip
+    /// reflex armed. Returns whether the state changed (false in any other state).
+    pub fn lift(&mut self) -> bool {
+        if matches!(
+            self.status.state,
+            GraspState::ForceControl | GraspState::Hold
+        ) {
+            self.lift_target = self.status.target.0 + self.status.extra_force.0;
+            self.enter(GraspState::Lift, None);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Put down (Romano's Replace): from Lift, keep regulating with the reflex disarmed. Returns
+    /// whether the state changed.
+    pub fn place(&mut self) -> bool {
+        if self.status.state == GraspState::Lift {
+            self.enter(GraspState::Place, None);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// [`Grasp::update`] with the slip detector's verdict for this control sample: `slip` true
+    /// when a slip onset was detected since the last update. In Lift it is counted and, with the
+    /// reflex enabled, raises the target (capped at the force limit), which is then held.
+    pub fn update_with_slip(&mut self, readings: Readings, slip: bool) -> Output {
+        if slip && self.status.state == GraspState::Lift {
+            self.status.slipped = true;
+            self.status.slip_count = self.status.slip_count.wrapping_add(1);
+            if self.reflex.enabled {
+                let limit = self.controller.config().supervisor.force_limit.0;
+                self.lift_target = self.reflex.raise(self.lift_target, limit);
+                self.controller.set_setpoint(Newtons(self.lift_target));
+                self.status.extra_force = Newtons(self.lift_target - self.status.target.0);
+            }
+        }
+        self.update(readings)
+    }
+
     /// One sample: runs the state's motor command through the controller (supervised), then the
     /// transitions. Contact is recorded in the same update as the rate spike that shows it.
     pub fn update(&mut self, readings: Readings) -> Output {
@@ -304,7 +389,10 @@ impl Grasp {
             GraspState::Approach => self
                 .controller
                 .update_open_loop(readings, Volts(self.approach_u)),
-            GraspState::Contact | GraspState::ForceControl => self.controller.update(readings),
+            GraspState::Contact
+            | GraspState::ForceControl
+            | GraspState::Lift
+            | GraspState::Place => self.controller.update(readings),
             GraspState::Release => self
                 .controller
                 .update_open_loop(readings, Volts(self.release_u)),
@@ -366,7 +454,11 @@ impl Grasp {
                     self.enter(GraspState::Open, Some(now));
                 }
             }
-            GraspState::Open | GraspState::Stopped | GraspState::Faulted => {}
+            GraspState::Open
+            | GraspState::Stopped
+            | GraspState::Faulted
+            | GraspState::Lift
+            | GraspState::Place => {}
         }
         out
     }

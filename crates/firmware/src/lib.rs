@@ -109,6 +109,7 @@
 //! | [`supervisor`] | §2.1, §2.4 | latched faults with codes, force limit 25 N |
 //! | [`controller`] | Fig. 4 | [`ForceController`]: all of the above, one `update` per sample |
 //! | [`grasp`] | §4.2 Impact Test, §5.2.1 | Open → Approach → Contact → ForceControl → Hold → Release |
+//! | [`slip`] | §5.2.2 | slip detector (band energy, adaptive baseline, CUSUM) and the reflex; the sequencer's Lift/Place |
 //! | `hal` (feature) | Figs. 10, 12 | embedded-hal 1.0 motor driver and sensor traits |
 //!
 //! # Guarantees
@@ -128,6 +129,7 @@ pub mod grasp;
 pub mod hal;
 pub mod law;
 pub mod output;
+pub mod slip;
 pub mod supervisor;
 
 /// The unit newtypes used in this crate's API, re-exported.
@@ -145,4 +147,5 @@ pub use error::Error;
 pub use grasp::{Grasp, GraspConfig, GraspState, GraspStatus, Timeout};
 pub use law::{Law, RateSource, SetpointRamp};
 pub use output::{DeadZone, Direction, Dispatcher, Drive, OutputConfig};
+pub use slip::{ReflexConfig, SlipDetector, SlipDetectorConfig, SlipSample};
 pub use supervisor::{Fault, FaultSet, MAX_FORCE, Supervisor, SupervisorConfig};
