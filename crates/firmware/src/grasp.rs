@@ -231,6 +231,9 @@ pub struct Grasp {
     reflex: ReflexConfig,
     /// The present force target, raised by the reflex, N.
     lift_target: f32,
+    /// When the reflex last raised the target, µs.
+    raised_at: Option<u64>,
+    refractory_us: u64,
     status: GraspStatus,
 }
 
@@ -257,6 +260,8 @@ impl Grasp {
             settle_since: None,
             reflex: config.reflex,
             lift_target: 0.0,
+            raised_at: None,
+            refractory_us: micros(config.reflex.refractory),
             status: GraspStatus {
                 state: GraspState::Open,
                 since_us: None,
@@ -290,6 +295,7 @@ impl Grasp {
         )?;
         self.status.target = Newtons(t);
         self.lift_target = t;
+        self.raised_at = None;
         self.status.slipped = false;
         self.status.slip_count = 0;
         self.status.extra_force = Newtons(0.0);
@@ -369,7 +375,12 @@ impl Grasp {
         if slip && self.status.state == GraspState::Lift {
             self.status.slipped = true;
             self.status.slip_count = self.status.slip_count.wrapping_add(1);
-            if self.reflex.enabled {
+            let now = readings.now_us;
+            let ready = self
+                .raised_at
+                .is_none_or(|t| now.saturating_sub(t) >= self.refractory_us);
+            if self.reflex.enabled && ready {
+                self.raised_at = Some(now);
                 let limit = self.controller.config().supervisor.force_limit.0;
                 self.lift_target = self.reflex.raise(self.lift_target, limit);
                 self.controller.set_setpoint(Newtons(self.lift_target));
@@ -685,6 +696,49 @@ mod tests {
                 max: 25.0
             })
         );
+    }
+
+    #[test]
+    fn lift_reflex_raises_the_target_once_per_refractory_time_and_caps_it() {
+        let mut g = grasp();
+        g.start(Newtons(2.0)).unwrap();
+        g.update(at(0, 0.5, 0.0));
+        g.update(at(1, 2.0, 0.0));
+        assert_eq!(g.state(), GraspState::ForceControl);
+        // A slip outside Lift is neither counted nor acted on.
+        g.update_with_slip(at(2, 2.0, 0.0), true);
+        assert_eq!(g.status().slip_count, 0);
+        assert!(g.lift());
+        g.update(at(3, 2.0, 0.0));
+        assert_eq!(g.state(), GraspState::Lift);
+        // Slip: 2.0 × 1.8 + 0.5 = 4.1 N.
+        g.update_with_slip(at(4, 2.0, 0.0), true);
+        let s = g.status();
+        assert!(s.slipped && s.slip_count == 1);
+        assert!((g.controller().setpoint_target().0 - 4.1).abs() < 1e-5);
+        assert!((s.extra_force.0 - 2.1).abs() < 1e-5);
+        // Every millisecond (the watchdog), slips at 30, 64, 130, 200, … ms.
+        let slips = [30u64, 64, 130, 200, 270, 340, 410];
+        for k in 5..600 {
+            g.update_with_slip(at(k, 2.0, 0.0), slips.contains(&k));
+            if k == 30 {
+                // Within the 60 ms refractory time: counted, not raised.
+                assert_eq!(g.status().slip_count, 2);
+                assert!((g.controller().setpoint_target().0 - 4.1).abs() < 1e-5);
+            }
+            if k == 64 {
+                // After it: 4.1 × 1.8 + 0.5 = 7.88 N.
+                assert!((g.controller().setpoint_target().0 - 7.88).abs() < 1e-4);
+            }
+        }
+        // Capped at the 25 N limit.
+        assert_eq!(g.controller().setpoint_target().0, 25.0);
+        assert_eq!(g.status().fault, None);
+        // Place: the reflex is disarmed.
+        assert!(g.place());
+        g.update_with_slip(at(600, 2.0, 0.0), true);
+        assert_eq!(g.state(), GraspState::Place);
+        assert_eq!(g.status().slip_count, 8);
     }
 
     #[test]

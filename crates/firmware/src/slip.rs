@@ -284,18 +284,23 @@ impl SlipDetector {
 pub struct ReflexConfig {
     /// Raise the target on slip (in the sequencer's Lift state). Default true.
     pub enabled: bool,
-    /// Multiplier of the present target, ≥ 1. Default 1.5.
+    /// Multiplier of the present target, in [1, 10]. Default 1.8.
     pub factor: f32,
     /// Added after the factor, N, ≥ 0. Default 0.5 N.
     pub step: Newtons<f32>,
+    /// After a raise, slips reported within this time are counted but do not raise again, s,
+    /// ≥ 0: the creeping rim of the pad keeps ringing while the force loop delivers the raise
+    /// (§4.1: 60–100 ms rise), and each ring must not compound the raise. Default 60 ms.
+    pub refractory: Seconds<f32>,
 }
 
 impl Default for ReflexConfig {
     fn default() -> Self {
         Self {
             enabled: true,
-            factor: 1.5,
+            factor: 1.8,
             step: Newtons(0.5),
+            refractory: Seconds(0.06),
         }
     }
 }
@@ -307,6 +312,7 @@ impl ReflexConfig {
         at_least("reflex.factor", f, 1.0)?;
         at_most("reflex.factor", f, 10.0)?;
         non_negative("reflex.step", self.step.0)?;
+        non_negative("reflex.refractory", self.refractory.0)?;
         Ok(())
     }
 
@@ -449,7 +455,7 @@ mod tests {
         };
         assert!(c.validate().is_err());
         let r = ReflexConfig::default();
-        assert_eq!(r.raise(2.0, 25.0), 3.5);
+        assert_eq!(r.raise(2.0, 25.0), 4.1);
         assert_eq!(r.raise(20.0, 25.0), 25.0);
         assert!(ReflexConfig { factor: 0.5, ..r }.validate().is_err());
     }

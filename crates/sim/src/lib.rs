@@ -10,6 +10,8 @@
 //!   every 0.1 ms, divergence reported as [`Error::Diverged`] with the time and state;
 //! - [`scenarios`]: `dc-response`, `open-loop-step`, `force-step`, `impact` ([`run_scenario`]);
 //! - [`summary`] and [`trace`]: what a run gives ([`Summary`], [`Trace::write_csv`]);
+//! - [`slip`](mod@slip): the `lift` and `pull` scenarios with the slip detector and reflex on or
+//!   off ([`slip::run_slip`], [`slip::run_batch`]);
 //! - [`experiments`](mod@experiments): the §4.2 table, each experimental claim beside the
 //!   simulator's value with a computed verdict, and the searches behind it (the proportional
 //!   loop's stability limit, Test 2's largest monotonic gain and fastest monotonic PD pair).
@@ -25,6 +27,7 @@ pub mod error;
 pub mod experiments;
 pub mod scenarios;
 pub mod sil;
+pub mod slip;
 pub mod summary;
 pub mod trace;
 
