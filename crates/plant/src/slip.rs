@@ -16,7 +16,7 @@
 //!   below `μ_s n_i` and slides with the Stribeck friction
 //!   `μ(v) = μ_k + (μ_s − μ_k) exp(−(v/v_s)²)` (Armstrong-Hélouvry, *Control of Machines with
 //!   Friction*, 1991) modulated by the surface texture: a relative roughness drawn afresh every
-//!   `asperity_spacing` of sliding (the asperity micro-events of Howe & Cutkosky, ICRA 1989).
+//!   `asperity_spacing` of sliding and interpolated across it (the asperity micro-events of Howe & Cutkosky, ICRA 1989).
 //!   Equal stiffness and unequal pressure make the rim slip first: **incipient slip** (some
 //!   elements sliding, the object held by the rest — the partial slip of Cattaneo–Mindlin) comes
 //!   before **gross slip** (every element of both pads sliding).
@@ -429,6 +429,8 @@ pub struct SlipContact {
     stuck: [[bool; MAX_ELEMENTS]; 2],
     dir: [[f64; MAX_ELEMENTS]; 2],
     texture: [f64; 2],
+    texture_from: [f64; 2],
+    texture_now: [f64; 2],
     asperity: [i64; 2],
     slid: [f64; 2],
     dropped: bool,
@@ -458,6 +460,8 @@ impl SlipContact {
             stuck: [[true; MAX_ELEMENTS]; 2],
             dir: [[0.0; MAX_ELEMENTS]; 2],
             texture: [0.0; 2],
+            texture_from: [0.0; 2],
+            texture_now: [0.0; 2],
             asperity: [0; 2],
             slid: [0.0; 2],
             dropped: false,
@@ -501,15 +505,22 @@ impl SlipContact {
         let (mu_s, restick) = (p.static_friction, p.restick_velocity);
         for pad in 0..2 {
             if !self.dropped {
-                // Texture: a fresh relative roughness per asperity slid over.
-                let a = (self.slid[pad] * self.inv_asperity).floor() as i64;
+                // Texture: a fresh relative roughness per asperity slid over, interpolated
+                // linearly across the asperity (the friction changes at the rate v/λ, without
+                // jumps).
+                let pos = self.slid[pad] * self.inv_asperity;
+                let a = pos.floor() as i64;
                 if a != self.asperity[pad] {
                     self.asperity[pad] = a;
+                    self.texture_from[pad] = self.texture[pad];
                     let x: f64 = StandardNormal.sample(&mut self.rng);
                     self.texture[pad] = (p.roughness * x).clamp(-0.9, 0.9);
                 }
+                let w = pos - pos.floor();
+                self.texture_now[pad] =
+                    self.texture_from[pad] + (self.texture[pad] - self.texture_from[pad]) * w;
             }
-            let mu_k = mu_slide * (1.0 + self.texture[pad]);
+            let mu_k = mu_slide * (1.0 + self.texture_now[pad]);
             let mut any_slid = false;
             for i in 0..self.n {
                 let ni = normal * self.w[i];

@@ -207,8 +207,8 @@ pub struct SlipSummary {
     pub slip_distance: Option<f64>,
     /// The object left the pads.
     pub dropped: bool,
-    /// The least normal force that held the fully lifted object (no element of a pad… no gross
-    /// slip, after the transfer), N.
+    /// The least normal force that held the fully lifted object (no gross slip, moving slower
+    /// than 1 mm/s), N.
     pub least_holding_force: Option<f64>,
     /// The tangential load at that moment, N.
     pub load_at_least_hold: Option<f64>,
