@@ -207,8 +207,8 @@ pub struct SlipSummary {
     pub slip_distance: Option<f64>,
     /// The object left the pads.
     pub dropped: bool,
-    /// The least normal force that held the fully lifted object (no gross slip, moving slower
-    /// than 1 mm/s), N.
+    /// The least normal force that held the fully lifted object (no gross slip and slower than
+    /// 1 mm/s for at least [`ARREST_TIME`] up to that sample), N.
     pub least_holding_force: Option<f64>,
     /// The tangential load at that moment, N.
     pub load_at_least_hold: Option<f64>,
@@ -368,6 +368,7 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
     let mut quiet_since: Option<f64> = None;
     let mut last_sliding = f64::NEG_INFINITY;
     let mut least: Option<(f64, f64)> = None;
+    let mut held_since: Option<f64> = None;
     let mut armed = false;
     let mut sample = Default::default();
     let mut film_last = plant.last_readings().rate_signal;
@@ -456,8 +457,14 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
                 quiet_since = None;
             }
         }
-        if arm.lifted >= 1.0 && !s.gross && !s.dropped && least.is_none_or(|(f, _)| r.force < f) {
-            least = Some((r.force, s.load));
+        let held = arm.lifted >= 1.0 && !s.gross && !s.dropped && s.velocity.abs() < 1e-3;
+        if held {
+            let since = *held_since.get_or_insert(time);
+            if time - since >= ARREST_TIME && least.is_none_or(|(f, _)| r.force < f) {
+                least = Some((r.force, s.load));
+            }
+        } else {
+            held_since = None;
         }
         // The detector at its own rate.
         if k.is_multiple_of(det_every) {

@@ -73,10 +73,12 @@ fn issue_15_slip_evidence() {
         median(&dist)
     );
     for s in e.with_reflex.iter().chain(&e.without_reflex) {
-        // Coulomb: no sample held the lifted object with a grip below W/(2 μ_s).
+        // Coulomb: no sample held the lifted object with a grip below W / (2 μ_s (1 + 3 r)):
+        // sliding elements may carry the texture's roughness r = 5 % rms above μ (3 σ).
+        let r = piezogrip_plant::SlipParams::default().roughness;
         if let (Some(f), Some(w)) = (s.least_holding_force, s.load_at_least_hold) {
             assert!(
-                f >= w / (2.0 * s.static_friction) - 1e-9,
+                f >= w / (2.0 * s.static_friction * (1.0 + 3.0 * r)),
                 "{f} N held {w} N: {s:?}"
             );
         }
