@@ -234,6 +234,10 @@ pub enum GraspPhase {
     Stopped,
     /// A fault is latched.
     Faulted,
+    /// Holding the object lifted, the slip reflex armed (appended: earlier indices unchanged).
+    Lift,
+    /// Putting the object down before opening.
+    Place,
 }
 
 impl From<GraspState> for GraspPhase {
@@ -247,6 +251,8 @@ impl From<GraspState> for GraspPhase {
             GraspState::Release => Self::Release,
             GraspState::Stopped => Self::Stopped,
             GraspState::Faulted => Self::Faulted,
+            GraspState::Lift => Self::Lift,
+            GraspState::Place => Self::Place,
         }
     }
 }
@@ -262,6 +268,8 @@ impl From<GraspPhase> for GraspState {
             GraspPhase::Release => Self::Release,
             GraspPhase::Stopped => Self::Stopped,
             GraspPhase::Faulted => Self::Faulted,
+            GraspPhase::Lift => Self::Lift,
+            GraspPhase::Place => Self::Place,
         }
     }
 }
