@@ -1,9 +1,10 @@
 //! The control laws of Chapter IV and the setpoint ramp.
 //!
 //! All signals are volts at the adder (§2.4): the reference r and the force signal F are
-//! 0.044 V/N × force, the rate signal Ḟ is the PVDF buffer output R(s)·F (eq. (4)) or its
-//! numeric equivalent, and the output u is the motor-input voltage of G(s) (eq. (3)). Both gains
-//! are therefore dimensionless (V/V):
+//! 0.022 V/N × force ([`ADDER_VOLTS_PER_NEWTON`](crate::conditioning::ADDER_VOLTS_PER_NEWTON):
+//! the gauge's 44 mV/N halved by the offset circuit of Fig. 13), the rate signal Ḟ is the PVDF
+//! buffer output R(s)·F (eq. (4)) or its numeric equivalent, and the output u is the motor-input
+//! voltage of G(s) (eq. (3)). Both gains are therefore dimensionless (V/V):
 //!
 //! * [`Law::Fig1`], the thesis's chosen design (Figure 1): u = K·(r − F − ℓ·Ḟ). The rate gain sits
 //!   inside the feedforward gain, so the damping scales with K: "if the rate feedback is set to

@@ -12,7 +12,10 @@ use piezogrip_lti::{
     Poly, StepInfoOptions, StepModel, Trace, TransferFunction, check_settles, default_grid,
     dominant_pair, locus_features, margins, stability_range,
 };
-use piezogrip_thesis::{Claim, ForceLoop, LoopKind, Value, Verdict};
+use piezogrip_thesis::numbers::{experiments, linear};
+use piezogrip_thesis::{
+    CRITICAL_GAIN, Claim, ForceLoop, Gains, LoopKind, TEST1, TEST2, Value, Verdict,
+};
 use piezogrip_tune::{Constraint, GainBox, Objective, Problem, tune_linear};
 
 /// Inputs of the reproduction.
@@ -204,32 +207,13 @@ pub struct ScaleNeeded {
     pub scale: Option<f64>,
 }
 
-/// The thesis's values (§4.1, §3.1, the abstract) with their sources.
-mod thesis {
-    pub const CRITICAL_GAIN: f64 = 500.0; // §3.1
-    pub const T1_P_OVERSHOOT: f64 = 25.0; // §4.1 Test 1, Fig. 24a
-    pub const T1_P_SETTLING: f64 = 0.200;
-    pub const T1_PD_SETTLING: f64 = 0.150; // Fig. 24b
-    pub const T2_P_OVERSHOOT: f64 = 60.0; // §4.1 Test 2, Fig. 25a
-    pub const T2_P_SETTLING: f64 = 0.700;
-    pub const T2_PD_RISE: f64 = 0.060; // Fig. 25b
-    pub const BEST_P_RISE: f64 = 0.500; // Fig. 25c
-    pub const ZETA_P_300: f64 = 0.322; // §4.1, Fig. 26
-    pub const ZETA_P_500: f64 = 0.213;
-    pub const ZETA_PD_300: f64 = 0.625;
-    pub const ZETA_PD_500: f64 = 0.608;
-    pub const ZETA_P_CHANGE: f64 = 40.0;
-    pub const ZETA_PD_CHANGE: f64 = 3.0;
-    pub const SENSITIVITY_RATIO: f64 = 13.0;
-    pub const ABSTRACT_RISE_IMPROVEMENT: f64 = 900.0; // abstract
-    pub const ABSTRACT_OVERSHOOT_REDUCTION: f64 = 300.0;
-}
-
 /// A configuration's metrics under one set of definitions.
 struct Case {
     model: StepModel,
     steady: Option<f64>,
     failure: Option<String>,
+    /// The plant's zeros, which the slow closed-loop poles sit beside.
+    plant_zeros: Vec<piezogrip_lti::C64>,
 }
 
 impl Case {
@@ -244,6 +228,7 @@ impl Case {
             model,
             steady,
             failure,
+            plant_zeros: fl.plant.zeros()?,
         })
     }
 
@@ -314,18 +299,42 @@ impl Case {
     fn dominant_re(&self) -> Option<f64> {
         dominant_pair(self.model.poles()).map(|d| d.pole.re)
     }
+
+    fn dominant_natural_frequency(&self) -> Option<f64> {
+        dominant_pair(self.model.poles()).map(|d| d.natural_frequency)
+    }
 }
 
-/// Explains a 2 % settling time by the slow real pole beside the plant zero at −5.2.
+/// Explains a 2 % settling time by the slow real pole beside the plant's real zero.
 fn creep_note(c: &Case) -> String {
     match c.creep(0.02) {
-        Some((p, a, t)) => format!(
-            "The slowest real pole, at {p:.2} beside the plant zero at −5.2, carries {:.1} % of the step and alone takes {:.0} ms to fall inside the 2 % band.",
-            100.0 * a,
-            1e3 * t
-        ),
+        Some((p, a, t)) => {
+            let beside = c
+                .plant_zeros
+                .iter()
+                .filter(|z| z.im == 0.0)
+                .min_by(|x, y| (x.re - p).abs().total_cmp(&(y.re - p).abs()))
+                .map_or(String::new(), |z| {
+                    let sign = if z.re < 0.0 { "−" } else { "" };
+                    format!(
+                        " beside the plant zero at {sign}{}",
+                        short_number(z.re.abs())
+                    )
+                });
+            format!(
+                "The slowest real pole, at {p:.2}{beside}, carries {:.1} % of the step and alone takes {:.0} ms to fall inside the 2 % band.",
+                100.0 * a,
+                1e3 * t
+            )
+        }
         None => String::new(),
     }
+}
+
+/// `x` with at most four decimals, trailing zeros dropped (`5.2`, `4`).
+fn short_number(x: f64) -> String {
+    let t = format!("{x:.4}");
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 fn short(e: &piezogrip_lti::Error) -> String {
@@ -352,107 +361,246 @@ fn mean_relative_change(a: f64, b: f64) -> f64 {
 
 /// Runs the reproduction.
 pub fn reproduce(options: &Options) -> Result<Reproduction> {
-    let base = ForceLoop {
-        plant: options.plant.clone(),
-        rate_sensor: options.rate_sensor.clone(),
-        kind: LoopKind::Fig1,
-        gain: 1.0,
-        rate_gain: 0.0,
-    };
-    let (a, b) = base.locus_polys();
-    let printed_kc = critical_gain(&a, &b)?;
-    let scale = if options.calibrate {
-        printed_kc / thesis::CRITICAL_GAIN
-    } else {
-        1.0
-    };
-    let plant = options.plant.scale(scale)?;
-    let base = ForceLoop {
-        plant: plant.clone(),
-        ..base
-    };
-    let (a, b) = base.locus_polys();
-    let kc = critical_gain(&a, &b)?;
-    let features = locus_features(&a, &b)?;
-    let crossing = features.axis_crossings.first().copied();
+    let setup = Setup::new(options)?;
+    let mut claims = vec![critical_gain_claim(&setup)];
+    claims.extend(test1_claims(&setup));
+    let (test2, speedup) = test2_claims(&setup)?;
+    claims.extend(test2);
+    claims.extend(damping_claims(&setup));
+    claims.push(architecture_claim(&setup));
+    claims.extend(abstract_claims(&setup, &speedup));
+    // The printed constants' own consistency.
+    claims.extend(sensor_claims(&options.rate_sensor, &setup.t1p)?);
 
-    let at = |k: f64, l: f64| base.with_gains(k, l);
-    let t1p = Case::new(&at(300.0, 0.0))?;
-    let t1pd = Case::new(&at(300.0, 25.0))?;
-    let t2p = Case::new(&at(500.0, 0.0))?;
-    let t2pd = Case::new(&at(500.0, 30.0))?;
-    let std = StepInfoOptions::default();
+    let best_p = |mono: Monotonic, rise: (f64, f64)| setup.best_p(mono, rise);
+    let case = |g: Gains| format!("K={}, ℓ={}", g.gain, g.rate_gain);
+    let (t1p, t1pd) = (TEST1.proportional(), TEST1);
+    let (t2p, t2pd) = (TEST2.proportional(), TEST2);
+    let definitions = definition_matrix(
+        &[
+            (
+                &format!("Test 1, {}", case(t1p)),
+                &setup.t1p,
+                None,
+                Some(linear::TEST1_P_SETTLING),
+            ),
+            (
+                &format!("Test 1, {}", case(t1pd)),
+                &setup.t1pd,
+                None,
+                Some(linear::TEST1_PD_SETTLING),
+            ),
+            (
+                &format!("Test 2, {}", case(t2p)),
+                &setup.t2p,
+                None,
+                Some(linear::TEST2_P_SETTLING),
+            ),
+            (
+                &format!("Test 2, {}", case(t2pd)),
+                &setup.t2pd,
+                Some(linear::TEST2_PD_RISE),
+                None,
+            ),
+        ],
+        &best_p,
+    );
 
-    let problem = Problem {
-        plant: plant.clone(),
-        rate_sensor: options.rate_sensor.clone(),
-        kind: LoopKind::Fig1,
-        objective: Objective::RiseTime,
-        constraints: vec![Constraint::MaxOvershoot(0.0)],
-        bounds: GainBox::thesis(),
-        step_info: std,
-    };
-    let best_p = |mono: Monotonic, rise: (f64, f64)| {
+    let scales = scales_needed(&options.plant, &options.rate_sensor, setup.printed_kc);
+    let last_pole = last_pole(&options.plant)?;
+    let mut notes = notes(&claims, &definitions, &scales, &setup);
+    if let Some(n) = last_pole_note(&last_pole) {
+        notes.push(n);
+    }
+    Ok(Reproduction {
+        plant: setup.plant.to_string(),
+        rate_sensor: options.rate_sensor.to_string(),
+        plant_gain_scale: setup.scale,
+        critical_gain: setup.kc,
+        claims,
+        definitions,
+        scales,
+        last_pole,
+        notes,
+    })
+}
+
+/// What every group of claims starts from: the (possibly calibrated) loop, its critical gain and
+/// the four test configurations of §4.1.
+struct Setup<'a> {
+    options: &'a Options,
+    /// The proportional Figure 1 loop on the plant in use, K = 1.
+    base: ForceLoop,
+    /// The plant in use (scaled when calibrated).
+    plant: TransferFunction,
+    /// Critical gain of the plant as given, before any calibration.
+    printed_kc: f64,
+    /// Factor applied to the plant gain.
+    scale: f64,
+    /// Critical gain of the plant in use.
+    kc: f64,
+    /// The locus's first jω crossing, if any.
+    crossing: Option<piezogrip_lti::AxisCrossing>,
+    t1p: Case,
+    t1pd: Case,
+    t2p: Case,
+    t2pd: Case,
+    std: StepInfoOptions,
+    /// The tuner's problem: fastest zero-overshoot rise over the benchmark box.
+    problem: Problem,
+}
+
+impl<'a> Setup<'a> {
+    fn new(options: &'a Options) -> Result<Self> {
+        let base = ForceLoop {
+            plant: options.plant.clone(),
+            rate_sensor: options.rate_sensor.clone(),
+            kind: LoopKind::Fig1,
+            gain: 1.0,
+            rate_gain: 0.0,
+        };
+        let (a, b) = base.locus_polys();
+        let printed_kc = critical_gain(&a, &b)?;
+        let scale = if options.calibrate {
+            printed_kc / CRITICAL_GAIN
+        } else {
+            1.0
+        };
+        let plant = options.plant.scale(scale)?;
+        let base = ForceLoop {
+            plant: plant.clone(),
+            ..base
+        };
+        let (a, b) = base.locus_polys();
+        let kc = critical_gain(&a, &b)?;
+        let features = locus_features(&a, &b)?;
+        let crossing = features.axis_crossings.first().copied();
+        let at = |g: Gains| base.with_gains(g.gain, g.rate_gain);
+        let std = StepInfoOptions::default();
+        let problem = Problem {
+            plant: plant.clone(),
+            rate_sensor: options.rate_sensor.clone(),
+            kind: LoopKind::Fig1,
+            objective: Objective::RiseTime,
+            constraints: vec![Constraint::MaxOvershoot(0.0)],
+            bounds: GainBox::thesis(),
+            step_info: std,
+        };
+        Ok(Self {
+            options,
+            t1p: Case::new(&at(TEST1.proportional()))?,
+            t1pd: Case::new(&at(TEST1))?,
+            t2p: Case::new(&at(TEST2.proportional()))?,
+            t2pd: Case::new(&at(TEST2))?,
+            base,
+            plant,
+            printed_kc,
+            scale,
+            kc,
+            crossing,
+            std,
+            problem,
+        })
+    }
+
+    /// The Figure 1 loop at gains `g`.
+    fn at(&self, g: Gains) -> ForceLoop {
+        self.base.with_gains(g.gain, g.rate_gain)
+    }
+
+    /// The fastest proportional response under a reading of "monotonic" and a rise definition.
+    fn best_p(
+        &self,
+        mono: Monotonic,
+        rise: (f64, f64),
+    ) -> piezogrip_tune::Result<piezogrip_tune::Outcome> {
         let p = Problem {
             constraints: vec![mono.constraint()],
             step_info: opts(rise, 0.02),
-            ..problem.clone()
+            ..self.problem.clone()
         }
         .proportional_only();
         tune_linear(&p)
-    };
+    }
 
-    let mut claims = Vec::new();
-    let src31 = "§3.1";
-    claims.push(Claim::numeric(
+    /// "the printed G" for eq. (3) as printed, else "this G".
+    fn which_plant(&self) -> &'static str {
+        if self.options.plant == piezogrip_thesis::plant() {
+            "the printed G"
+        } else {
+            "this G"
+        }
+    }
+}
+
+/// §3.1: the critical gain of the proportional loop.
+fn critical_gain_claim(s: &Setup<'_>) -> Claim {
+    let plant_gain = s.options.plant.num().leading() / s.options.plant.den().leading();
+    Claim::numeric(
         "critical_gain",
-        src31,
+        "§3.1",
         "Critical gain K of the proportional loop (Routh–Hurwitz)",
-        thesis::CRITICAL_GAIN,
-        Value::number(kc, ""),
+        CRITICAL_GAIN,
+        Value::number(s.kc, ""),
         "",
-        match crossing {
-            Some(c) if !options.calibrate => format!(
-                "The printed G oscillates at ω = {:.1} rad/s when K = {:.1} (root-locus jω crossing at K = {:.1}); \
-                 500 would need a plant gain {:.3}× the printed 830. Every other claim below inherits this.",
-                c.omega, kc, c.gain, printed_kc / 500.0
+        match s.crossing {
+            Some(c) if !s.options.calibrate => format!(
+                "{} oscillates at ω = {:.1} rad/s when K = {:.1} (root-locus jω crossing at K = {:.1}); \
+                 {CRITICAL_GAIN} would need a plant gain {:.3}× the {} {plant_gain}. Every other claim below inherits this.",
+                capitalise(s.which_plant()),
+                c.omega,
+                s.kc,
+                c.gain,
+                s.printed_kc / CRITICAL_GAIN,
+                if s.which_plant() == "the printed G" {
+                    "printed"
+                } else {
+                    "given"
+                },
             ),
             Some(c) => format!(
-                "Calibrated: the plant gain is scaled by {scale:.4} so that K = 500 is critical (ω = {:.1} rad/s); agreement is by construction.",
-                c.omega
+                "Calibrated: the plant gain is scaled by {:.4} so that K = {CRITICAL_GAIN} is critical (ω = {:.1} rad/s); agreement is by construction.",
+                s.scale, c.omega
             ),
             None => "The locus has no jω crossing for K > 0.".into(),
         },
-    ));
+    )
+}
 
-    // Test 1.
+/// §4.1 Test 1 (Fig. 24): overshoot suppression at Test 1's K.
+fn test1_claims(s: &Setup<'_>) -> Vec<Claim> {
+    let (k, l) = (TEST1.gain, TEST1.rate_gain);
+    let (t1p, t1pd, std) = (&s.t1p, &s.t1pd, &s.std);
     let s1 = "§4.1 Test 1, Fig. 24";
-    claims.push(Claim::numeric(
-        "test1.p.overshoot",
-        s1,
-        "Overshoot, K = 300, ℓ = 0",
-        thesis::T1_P_OVERSHOOT,
-        t1p.value(&std, |i| i.overshoot, "%"),
-        "%",
-        format!(
-            "Overshoot is set by K relative to the critical gain: here K/Kc = 300/{kc:.0} = {:.2}.",
-            300.0 / kc
+    let mut claims = vec![
+        Claim::numeric(
+            "test1.p.overshoot",
+            s1,
+            &format!("Overshoot, K = {k}, ℓ = 0"),
+            linear::TEST1_P_OVERSHOOT,
+            t1p.value(std, |i| i.overshoot, "%"),
+            "%",
+            format!(
+                "Overshoot is set by K relative to the critical gain: here K/Kc = {k}/{:.0} = {:.2}.",
+                s.kc,
+                k / s.kc
+            ),
         ),
-    ));
-    claims.push(Claim::numeric(
-        "test1.p.settling",
-        s1,
-        "Settling time (2 %), K = 300, ℓ = 0",
-        thesis::T1_P_SETTLING,
-        t1p.value(&std, |i| i.settling_time, "s"),
-        "s",
-        creep_note(&t1p),
-    ));
-    let t1pd_os = t1pd.info(&std).map(|i| i.overshoot);
+        Claim::numeric(
+            "test1.p.settling",
+            s1,
+            &format!("Settling time (2 %), K = {k}, ℓ = 0"),
+            linear::TEST1_P_SETTLING,
+            t1p.value(std, |i| i.settling_time, "s"),
+            "s",
+            creep_note(t1p),
+        ),
+    ];
+    let t1pd_os = t1pd.info(std).map(|i| i.overshoot);
     claims.push(Claim::flag(
         "test1.pd.no_overshoot",
         s1,
-        "No overshoot with rate feedback, K = 300, ℓ = 25",
+        &format!("No overshoot with rate feedback, K = {k}, ℓ = {l}"),
         true,
         matches!(t1pd_os, Ok(o) if o <= 1e-9),
         match &t1pd_os {
@@ -460,13 +608,12 @@ pub fn reproduce(options: &Options) -> Result<Reproduction> {
             Err(e) => e.clone(),
         },
     ));
-    let t1pd_mono = t1pd.non_decreasing().unwrap_or(false);
     claims.push(Claim::flag(
         "test1.pd.monotonic",
         s1,
-        "Smooth monotonic response (dy/dt ≥ 0), K = 300, ℓ = 25",
+        &format!("Smooth monotonic response (dy/dt ≥ 0), K = {k}, ℓ = {l}"),
         true,
-        t1pd_mono,
+        t1pd.non_decreasing().unwrap_or(false),
         match t1pd.largest_dip() {
             Some(d) if d > 0.0 => format!(
                 "The response falls back by {:.2} % of the final value after its first peak, then creeps up.",
@@ -479,14 +626,14 @@ pub fn reproduce(options: &Options) -> Result<Reproduction> {
     claims.push(Claim::numeric(
         "test1.pd.settling",
         s1,
-        "Settling time (2 %), K = 300, ℓ = 25",
-        thesis::T1_PD_SETTLING,
-        t1pd.value(&std, |i| i.settling_time, "s"),
+        &format!("Settling time (2 %), K = {k}, ℓ = {l}"),
+        linear::TEST1_PD_SETTLING,
+        t1pd.value(std, |i| i.settling_time, "s"),
         "s",
-        creep_note(&t1pd),
+        creep_note(t1pd),
     ));
-    let r1 = t1p.info(&std).map(|i| i.rise_time);
-    let r1d = t1pd.info(&std).map(|i| i.rise_time);
+    let r1 = t1p.info(std).map(|i| i.rise_time);
+    let r1d = t1pd.info(std).map(|i| i.rise_time);
     let same_rise = match (&r1, &r1d) {
         (Ok(a), Ok(b)) => Value::number(b / a, ""),
         _ => Value::undefined("no rise time"),
@@ -494,8 +641,8 @@ pub fn reproduce(options: &Options) -> Result<Reproduction> {
     claims.push(Claim::numeric(
         "test1.same_rise",
         s1,
-        "Rise time with ℓ = 25 relative to ℓ = 0 (thesis: \"the same\")",
-        1.0,
+        &format!("Rise time with ℓ = {l} relative to ℓ = 0 (thesis: \"the same\")"),
+        linear::TEST1_RISE_RATIO,
         same_rise,
         "",
         {
@@ -509,108 +656,147 @@ pub fn reproduce(options: &Options) -> Result<Reproduction> {
             }
         },
     ));
-    let settle = |c: &Case| c.info(&std).map(|i| i.settling_time).ok();
+    let settle = |c: &Case| c.info(std).map(|i| i.settling_time).ok();
     claims.push(Claim::flag(
         "test1.pd.settles_faster",
         s1,
-        "Rate feedback shortens the settling time at K = 300",
+        &format!("Rate feedback shortens the settling time at K = {k}"),
         true,
-        matches!((settle(&t1p), settle(&t1pd)), (Some(a), Some(b)) if b < a),
+        matches!((settle(t1p), settle(t1pd)), (Some(a), Some(b)) if b < a),
         "Compares the two 2 % settling times above.",
     ));
+    // Test 1's K, halfway to Test 2's, and Test 2's.
+    let ks = [TEST1.gain, 0.5 * (TEST1.gain + TEST2.gain), TEST2.gain];
     let os = |k: f64| {
-        Case::new(&at(k, 0.0))
+        Case::new(&s.base.with_gains(k, 0.0))
             .ok()
-            .and_then(|c| c.info(&std).ok())
+            .and_then(|c| c.info(std).ok())
             .map(|i| i.overshoot)
     };
     let grows =
-        matches!((os(300.0), os(400.0), os(500.0)), (Some(a), Some(b), Some(c)) if a < b && b < c);
+        matches!((os(ks[0]), os(ks[1]), os(ks[2])), (Some(a), Some(b), Some(c)) if a < b && b < c);
     claims.push(Claim::flag(
         "test1.p.overshoot_grows",
         s1,
-        "Overshoot grows as K is raised beyond 300 (ℓ = 0)",
+        &format!("Overshoot grows as K is raised beyond {k} (ℓ = 0)"),
         true,
         grows,
-        "Overshoot at K = 300, 400, 500.",
+        format!("Overshoot at K = {}, {}, {}.", ks[0], ks[1], ks[2]),
     ));
+    claims
+}
 
-    // Test 2.
+/// §4.1 Test 2 (Fig. 25): speed enhancement; also returns the speed-up the abstract reuses.
+fn test2_claims(s: &Setup<'_>) -> Result<(Vec<Claim>, Value)> {
+    let (k, l) = (TEST2.gain, TEST2.rate_gain);
+    let (t2p, t2pd, std) = (&s.t2p, &s.t2pd, &s.std);
     let s2 = "§4.1 Test 2, Fig. 25";
-    claims.push(Claim::numeric(
-        "test2.p.overshoot",
-        s2,
-        "Overshoot, K = 500, ℓ = 0",
-        thesis::T2_P_OVERSHOOT,
-        t2p.value(&std, |i| i.overshoot, "%"),
-        "%",
-        format!("K/Kc = 500/{kc:.0} = {:.2}.", 500.0 / kc),
-    ));
-    claims.push(Claim::numeric(
-        "test2.p.settling",
-        s2,
-        "Settling time (2 %), K = 500, ℓ = 0",
-        thesis::T2_P_SETTLING,
-        t2p.value(&std, |i| i.settling_time, "s"),
-        "s",
-        creep_note(&t2p),
-    ));
-    let gm = margins(&at(500.0, 0.0).loop_transfer()?)?;
+    let mut claims = vec![
+        Claim::numeric(
+            "test2.p.overshoot",
+            s2,
+            &format!("Overshoot, K = {k}, ℓ = 0"),
+            linear::TEST2_P_OVERSHOOT,
+            t2p.value(std, |i| i.overshoot, "%"),
+            "%",
+            format!("K/Kc = {k}/{:.0} = {:.2}.", s.kc, k / s.kc),
+        ),
+        Claim::numeric(
+            "test2.p.settling",
+            s2,
+            &format!("Settling time (2 %), K = {k}, ℓ = 0"),
+            linear::TEST2_P_SETTLING,
+            t2p.value(std, |i| i.settling_time, "s"),
+            "s",
+            creep_note(t2p),
+        ),
+    ];
+    let gm = margins(&s.at(TEST2.proportional()).loop_transfer()?)?;
     claims.push(Claim::numeric(
         "test2.p.nearly_unstable",
         s2,
-        "K = 500 relative to the critical gain (\"nearly unstable\" ⇒ ≈ 1)",
-        1.0,
-        Value::number(500.0 / kc, ""),
+        &format!("K = {k} relative to the critical gain (\"nearly unstable\" ⇒ ≈ 1)"),
+        TEST2.gain / CRITICAL_GAIN,
+        Value::number(k / s.kc, ""),
         "",
         format!(
-            "Gain margin at K = 500: {:.2} dB ({:.2}×); \"nearly unstable\" fits §3.1's critical gain of 500{}.",
+            "Gain margin at K = {k}: {:.2} dB ({:.2}×); \"nearly unstable\" fits §3.1's critical gain of {CRITICAL_GAIN}{}.",
             gm.gain_margin_db,
             gm.gain_margin,
-            if options.calibrate { " (used here by calibration)" } else { ", not the printed G" }
+            if s.options.calibrate {
+                " (used here by calibration)".to_string()
+            } else {
+                format!(", not {}", s.which_plant())
+            }
         ),
     ));
-    let t2pd_os = t2pd.info(&std).map(|i| i.overshoot);
+    let t2pd_os = t2pd.info(std).map(|i| i.overshoot);
     claims.push(Claim::flag(
         "test2.pd.no_overshoot",
         s2,
-        "No overshoot, K = 500, ℓ = 30",
+        &format!("No overshoot, K = {k}, ℓ = {l}"),
         true,
         matches!(t2pd_os, Ok(o) if o <= 1e-9),
         "",
     ));
+    let (r0, r1) = std.rise_limits;
     claims.push(Claim::numeric(
         "test2.pd.rise",
         s2,
-        "Rise time (10–90 %), K = 500, ℓ = 30",
-        thesis::T2_PD_RISE,
-        t2pd.value(&std, |i| i.rise_time, "s"),
+        &format!(
+            "Rise time ({:.0}–{:.0} %), K = {k}, ℓ = {l}",
+            100.0 * r0,
+            100.0 * r1
+        ),
+        linear::TEST2_PD_RISE,
+        t2pd.value(std, |i| i.rise_time, "s"),
         "s",
         "",
     ));
-    let fastest = tune_linear(&problem);
+    let fastest = tune_linear(&s.problem);
+    let b = &s.problem.bounds;
     let (fast_value, fast_note) = match &fastest {
-        Ok(o) => (
-            Value::number(o.best.rise_time, "s"),
-            format!(
-                "Constrained optimum over K ∈ 50..1200, ℓ ∈ 0..80 (zero overshoot): K = {:.1}, ℓ = {:.2}. \
-                 Higher K needs more ℓ, as §4.1 says, but in the printed model the rise keeps shortening up to the box edge.",
-                o.best.gain, o.best.rate_gain
-            ),
-        ),
+        Ok(o) => {
+            let at_edge = o.best.gain >= b.gain.1 * (1.0 - 1e-3);
+            (
+                Value::number(o.best.rise_time, "s"),
+                format!(
+                    "Constrained optimum over K ∈ {}..{}, ℓ ∈ {}..{} (zero overshoot): K = {:.1}, ℓ = {:.2}. \
+                     Higher K needs more ℓ, as §4.1 says, but in {} the rise {}.",
+                    b.gain.0,
+                    b.gain.1,
+                    b.rate_gain.0,
+                    b.rate_gain.1,
+                    o.best.gain,
+                    o.best.rate_gain,
+                    if s.which_plant() == "the printed G" {
+                        "the printed model"
+                    } else {
+                        "this model"
+                    },
+                    if at_edge {
+                        "keeps shortening up to the box edge"
+                    } else {
+                        "is fastest inside the box"
+                    }
+                ),
+            )
+        }
         Err(e) => (Value::undefined(e.to_string()), String::new()),
     };
     claims.push(Claim::numeric(
         "test2.fastest_rise",
         s2,
-        "Fastest zero-overshoot rise the model allows (thesis: K = 500, ℓ = 30 is \"approximately\" it)",
-        thesis::T2_PD_RISE,
+        &format!(
+            "Fastest zero-overshoot rise the model allows (thesis: K = {k}, ℓ = {l} is \"approximately\" it)"
+        ),
+        linear::TEST2_PD_RISE,
         fast_value,
         "s",
         fast_note,
     ));
-    let best_mono = best_p(Monotonic::NonDecreasing, (0.1, 0.9));
-    let best_zero = best_p(Monotonic::ZeroOvershoot, (0.1, 0.9));
+    let best_mono = s.best_p(Monotonic::NonDecreasing, (0.1, 0.9));
+    let best_zero = s.best_p(Monotonic::ZeroOvershoot, (0.1, 0.9));
     let (bp_value, bp_note) = match (&best_mono, &best_zero) {
         (Ok(m), Ok(z)) => (
             Value::number(m.best.rise_time, "s"),
@@ -631,65 +817,64 @@ pub fn reproduce(options: &Options) -> Result<Reproduction> {
         "test2.best_p.rise",
         "§4.1 Test 2, Fig. 25c",
         "Fastest monotonic (dy/dt ≥ 0) rise with ℓ = 0",
-        thesis::BEST_P_RISE,
+        linear::BEST_P_RISE,
         bp_value,
         "s",
         bp_note,
     ));
-    let speedup = match (&best_mono, t2pd.info(&std)) {
+    let speedup = match (&best_mono, t2pd.info(std)) {
         (Ok(m), Ok(i)) => Value::number(m.best.rise_time / i.rise_time, ""),
         _ => Value::undefined("a rise time is missing"),
     };
     claims.push(Claim::numeric(
         "test2.speedup",
         "§4.1 Test 2, Figs. 25b/c",
-        "Speed-up of rate feedback: best monotonic P rise / rise at K = 500, ℓ = 30 (\"order of magnitude\"; thesis 500/60)",
-        thesis::BEST_P_RISE / thesis::T2_PD_RISE,
+        &format!(
+            "Speed-up of rate feedback: best monotonic P rise / rise at K = {k}, ℓ = {l} (\"order of magnitude\"; thesis {:.0}/{:.0})",
+            linear::BEST_P_RISE * 1e3,
+            linear::TEST2_PD_RISE * 1e3
+        ),
+        linear::BEST_P_RISE / linear::TEST2_PD_RISE,
         speedup.clone(),
         "",
         "",
     ));
+    Ok((claims, speedup))
+}
 
-    // Damping ratios (Fig. 26).
+/// §4.1, Fig. 26: the dominant damping ratios, their sensitivity to K and where the poles move.
+fn damping_claims(s: &Setup<'_>) -> Vec<Claim> {
     let s26 = "§4.1, Fig. 26";
     let zeta = |c: &Case| match c.dominant_zeta() {
         Some(z) => Value::number(z, ""),
         None => Value::undefined("no complex pair"),
     };
+    let what = |g: Gains| format!("Dominant ζ, K = {}, ℓ = {}", g.gain, g.rate_gain);
     let zs = [
         (
             "zeta.p.300",
-            "Dominant ζ, K = 300, ℓ = 0",
-            thesis::ZETA_P_300,
-            &t1p,
+            TEST1.proportional(),
+            linear::ZETA_P_TEST1,
+            &s.t1p,
         ),
         (
             "zeta.p.500",
-            "Dominant ζ, K = 500, ℓ = 0",
-            thesis::ZETA_P_500,
-            &t2p,
+            TEST2.proportional(),
+            linear::ZETA_P_TEST2,
+            &s.t2p,
         ),
-        (
-            "zeta.pd.300",
-            "Dominant ζ, K = 300, ℓ = 25",
-            thesis::ZETA_PD_300,
-            &t1pd,
-        ),
-        (
-            "zeta.pd.500",
-            "Dominant ζ, K = 500, ℓ = 30",
-            thesis::ZETA_PD_500,
-            &t2pd,
-        ),
+        ("zeta.pd.300", TEST1, linear::ZETA_PD_TEST1, &s.t1pd),
+        ("zeta.pd.500", TEST2, linear::ZETA_PD_TEST2, &s.t2pd),
     ];
-    for (id, what, v, c) in zs {
-        claims.push(Claim::numeric(id, s26, what, v, zeta(c), "", ""));
-    }
+    let mut claims: Vec<Claim> = zs
+        .into_iter()
+        .map(|(id, g, v, c)| Claim::numeric(id, s26, &what(g), v, zeta(c), "", ""))
+        .collect();
     let (zp3, zp5, zd3, zd5) = (
-        t1p.dominant_zeta(),
-        t2p.dominant_zeta(),
-        t1pd.dominant_zeta(),
-        t2pd.dominant_zeta(),
+        s.t1p.dominant_zeta(),
+        s.t2p.dominant_zeta(),
+        s.t1pd.dominant_zeta(),
+        s.t2pd.dominant_zeta(),
     );
     let change_p = zp3.zip(zp5).map(|(a, b)| mean_relative_change(a, b));
     let change_pd = zd3.zip(zd5).map(|(a, b)| mean_relative_change(a, b));
@@ -698,177 +883,212 @@ pub fn reproduce(options: &Options) -> Result<Reproduction> {
             Value::number(x, unit)
         })
     };
+    // The thesis's own ζ under the two readings of "change".
+    let (tp, tpd) = (
+        (linear::ZETA_P_TEST1, linear::ZETA_P_TEST2),
+        (linear::ZETA_PD_TEST1, linear::ZETA_PD_TEST2),
+    );
+    let first = |(a, b): (f64, f64)| 100.0 * (a - b).abs() / a;
     claims.push(Claim::numeric(
         "zeta.p.change",
         s26,
-        "Change of ζ from K = 300 to 500, proportional (|Δζ| / mean ζ)",
-        thesis::ZETA_P_CHANGE,
+        &format!(
+            "Change of ζ from K = {} to {}, proportional (|Δζ| / mean ζ)",
+            TEST1.gain, TEST2.gain
+        ),
+        linear::ZETA_P_CHANGE,
         num_or(change_p, "%"),
         "%",
-        "The thesis's own ζ give 40.7 % and 2.8 % under |Δζ|/mean; relative to the first value they would be 33.9 % and 2.7 %.",
+        format!(
+            "The thesis's own ζ give {:.1} % and {:.1} % under |Δζ|/mean; relative to the first value they would be {:.1} % and {:.1} %.",
+            mean_relative_change(tp.0, tp.1),
+            mean_relative_change(tpd.0, tpd.1),
+            first(tp),
+            first(tpd)
+        ),
     ));
+    let pair = |g: Gains| format!("({}, {})", g.gain, g.rate_gain);
     claims.push(Claim::numeric(
         "zeta.pd.change",
         s26,
-        "Change of ζ from (300, 25) to (500, 30), PD (|Δζ| / mean ζ)",
-        thesis::ZETA_PD_CHANGE,
+        &format!(
+            "Change of ζ from {} to {}, PD (|Δζ| / mean ζ)",
+            pair(TEST1),
+            pair(TEST2)
+        ),
+        linear::ZETA_PD_CHANGE,
         num_or(change_pd, "%"),
         "%",
-        "The PD pair goes from (300, ℓ = 25) to (500, ℓ = 30): ℓ changes too, so this is not a pure sensitivity to K.",
+        format!(
+            "The PD pair goes from ({}, ℓ = {}) to ({}, ℓ = {}): ℓ changes too, so this is not a pure sensitivity to K.",
+            TEST1.gain, TEST1.rate_gain, TEST2.gain, TEST2.rate_gain
+        ),
     ));
     claims.push(Claim::numeric(
         "zeta.sensitivity_ratio",
         s26,
         "How many times more sensitive the proportional damping is (ratio of the two changes)",
-        thesis::SENSITIVITY_RATIO,
+        linear::SENSITIVITY_RATIO,
         num_or(change_p.zip(change_pd).map(|(a, b)| a / b), ""),
         "",
         "",
     ));
-    let toward = matches!((t1p.dominant_re(), t2p.dominant_re()), (Some(a), Some(b)) if b > a);
-    let away = matches!((t1pd.dominant_re(), t2pd.dominant_re()), (Some(a), Some(b)) if b < a);
+    let toward = matches!((s.t1p.dominant_re(), s.t2p.dominant_re()), (Some(a), Some(b)) if b > a);
+    let away = matches!((s.t1pd.dominant_re(), s.t2pd.dominant_re()), (Some(a), Some(b)) if b < a);
     claims.push(Claim::flag(
         "locus.p.toward_rhp",
         s26,
-        "Proportional: dominant poles move toward the right half-plane as K goes 300 → 500",
+        &format!(
+            "Proportional: dominant poles move toward the right half-plane as K goes {} → {}",
+            TEST1.gain, TEST2.gain
+        ),
         true,
         toward,
         format!(
             "Re of the dominant pole: {:.2} → {:.2} (proportional), {:.2} → {:.2} (PD).",
-            t1p.dominant_re().unwrap_or(f64::NAN),
-            t2p.dominant_re().unwrap_or(f64::NAN),
-            t1pd.dominant_re().unwrap_or(f64::NAN),
-            t2pd.dominant_re().unwrap_or(f64::NAN)
+            s.t1p.dominant_re().unwrap_or(f64::NAN),
+            s.t2p.dominant_re().unwrap_or(f64::NAN),
+            s.t1pd.dominant_re().unwrap_or(f64::NAN),
+            s.t2pd.dominant_re().unwrap_or(f64::NAN)
         ),
     ));
     claims.push(Claim::flag(
         "locus.pd.away_from_rhp",
         s26,
-        "PD: dominant poles move away from the right half-plane as (K, ℓ) goes (300, 25) → (500, 30)",
+        &format!(
+            "PD: dominant poles move away from the right half-plane as (K, ℓ) goes {} → {}",
+            pair(TEST1),
+            pair(TEST2)
+        ),
         true,
         away,
         "",
     ));
+    claims
+}
 
-    // Figure 1 against Figure 23 (Chapter IV introduction).
+/// Chapter IV's introduction: Figure 1 against Figure 23 with ℓ set at Test 1's K.
+fn architecture_claim(s: &Setup<'_>) -> Claim {
     let fig23 = |k: f64, l: f64| ForceLoop {
         kind: LoopKind::Fig23,
-        ..base.with_gains(k, l)
+        ..s.base.with_gains(k, l)
     };
     let os_of = |fl: &ForceLoop| {
         Case::new(fl)
             .ok()
-            .and_then(|c| c.info(&std).ok())
+            .and_then(|c| c.info(&s.std).ok())
             .map(|i| i.overshoot)
     };
-    // Equivalent at K = 300: Figure 23's rate gain is K·ℓ of Figure 1's.
-    let o1 = os_of(&at(500.0, 25.0));
-    let o23 = os_of(&fig23(500.0, 300.0 * 25.0));
-    claims.push(Claim::flag(
+    // Equivalent at Test 1's K: Figure 23's rate gain is K·ℓ of Figure 1's.
+    let (k0, k1, l) = (TEST1.gain, TEST2.gain, TEST1.rate_gain);
+    let l23 = k0 * l;
+    let o1 = os_of(&s.base.with_gains(k1, l));
+    let o23 = os_of(&fig23(k1, l23));
+    Claim::flag(
         "fig1.overshoot_insensitive",
         "Chapter IV, Figs. 1 and 23",
-        "With ℓ set for no overshoot at K = 300, raising K to 500 overshoots less in Figure 1 than in Figure 23",
+        &format!(
+            "With ℓ set for no overshoot at K = {k0}, raising K to {k1} overshoots less in Figure 1 than in Figure 23"
+        ),
         true,
         matches!((o1, o23), (Some(a), Some(b)) if a <= b),
         format!(
-            "Overshoot at K = 500: Figure 1 (ℓ = 25) {}, Figure 23 (ℓ = 7500, equal at K = 300) {}.",
+            "Overshoot at K = {k1}: Figure 1 (ℓ = {l}) {}, Figure 23 (ℓ = {l23}, equal at K = {k0}) {}.",
             o1.map_or("—".into(), |v| format!("{v:.2} %")),
             o23.map_or("—".into(), |v| format!("{v:.2} %"))
         ),
-    ));
+    )
+}
 
-    // The abstract.
+/// The abstract's two percentages.
+fn abstract_claims(s: &Setup<'_>, speedup: &Value) -> Vec<Claim> {
+    let num_or = |v: Option<f64>, unit| {
+        v.map_or(Value::undefined("no complex pair"), |x| {
+            Value::number(x, unit)
+        })
+    };
     let improvement = speedup.as_number().map(|r| 100.0 * (r - 1.0));
-    claims.push(Claim::numeric(
-        "abstract.rise_improvement",
-        "Abstract",
-        "Improvement in rise time by the PVDF sensor, 100·(t_P/t_PD − 1)",
-        thesis::ABSTRACT_RISE_IMPROVEMENT,
-        num_or(improvement, "%"),
-        "%",
-        "Under this reading the thesis's own numbers give 733 % (500/60 ms, §4.1) and 2122 % (2 s/90 ms, §4.2); \"900 %\" matches neither exactly.",
-    ));
-    let t2_reduction = match t2p.info(&std) {
+    let gain_pct = |slow: f64, fast: f64| 100.0 * (slow / fast - 1.0);
+    let t2_reduction = match s.t2p.info(&s.std) {
         Ok(i) => Value::number(i.overshoot, "%"),
         Err(e) => Value::undefined(e),
     };
-    claims.push(Claim {
-        id: "abstract.overshoot_reduction".into(),
-        source: "Abstract".into(),
-        quantity: "Reduction in overshoot by the PVDF sensor (percentage points, Test 2)".into(),
-        thesis: Value::number(thesis::ABSTRACT_OVERSHOOT_REDUCTION, "%"),
-        model: t2_reduction,
-        verdict: Verdict::NotApplicable,
-        note: "The linear model's largest reduction is Test 2's (shown, to 0 %); 300 % matches only the impact test of §4.2, \
-               where the proportional loop peaks above 300 % of the setpoint — see `piezogrip experiments`."
-            .into(),
-    });
-
-    // The printed constants' own consistency.
-    let sensor = sensor_claims(&options.rate_sensor)?;
-    claims.extend(sensor);
-
-    let definitions = definition_matrix(
-        &[
-            (
-                "Test 1, K=300, ℓ=0",
-                &t1p,
-                None,
-                Some(thesis::T1_P_SETTLING),
+    vec![
+        Claim::numeric(
+            "abstract.rise_improvement",
+            "Abstract",
+            "Improvement in rise time by the PVDF sensor, 100·(t_P/t_PD − 1)",
+            linear::ABSTRACT_RISE_IMPROVEMENT,
+            num_or(improvement, "%"),
+            "%",
+            format!(
+                "Under this reading the thesis's own numbers give {:.0} % ({:.0}/{:.0} ms, §4.1) and {:.0} % ({} s/{:.0} ms, §4.2); \"{:.0} %\" matches neither exactly.",
+                gain_pct(linear::BEST_P_RISE, linear::TEST2_PD_RISE),
+                linear::BEST_P_RISE * 1e3,
+                linear::TEST2_PD_RISE * 1e3,
+                gain_pct(experiments::TEST2_P_RISE, experiments::TEST2_PD_RISE),
+                experiments::TEST2_P_RISE,
+                experiments::TEST2_PD_RISE * 1e3,
+                linear::ABSTRACT_RISE_IMPROVEMENT
             ),
-            (
-                "Test 1, K=300, ℓ=25",
-                &t1pd,
-                None,
-                Some(thesis::T1_PD_SETTLING),
+        ),
+        Claim {
+            id: "abstract.overshoot_reduction".into(),
+            source: "Abstract".into(),
+            quantity: "Reduction in overshoot by the PVDF sensor (percentage points, Test 2)"
+                .into(),
+            thesis: Value::number(linear::ABSTRACT_OVERSHOOT_REDUCTION, "%"),
+            model: t2_reduction,
+            verdict: Verdict::NotApplicable,
+            note: format!(
+                "The linear model's largest reduction is Test 2's (shown, to 0 %); {:.0} % matches only the impact test of §4.2, \
+                 where the proportional loop peaks above {:.0} % of the setpoint — see `piezogrip experiments`.",
+                linear::ABSTRACT_OVERSHOOT_REDUCTION,
+                100.0 * experiments::IMPACT_P_PEAK_RATIO
             ),
-            (
-                "Test 2, K=500, ℓ=0",
-                &t2p,
-                None,
-                Some(thesis::T2_P_SETTLING),
-            ),
-            ("Test 2, K=500, ℓ=30", &t2pd, Some(thesis::T2_PD_RISE), None),
-        ],
-        &best_p,
-    );
+        },
+    ]
+}
 
-    let scales = scales_needed(&options.plant, &options.rate_sensor, printed_kc);
-    let last_pole = last_pole(&options.plant)?;
-    let mut notes = notes(&claims, &definitions, &scales, kc, options.calibrate);
-    if !last_pole.is_empty() {
-        let parts: Vec<String> = last_pole
-            .iter()
-            .map(|lp| match lp.for_critical_500 {
-                Some(b) => format!("the {:.0} rad/s pole gives 500 at {b:.2} rad/s", lp.printed),
-                None => format!(
-                    "the {:.0} rad/s pole gives at best {:.0} (at {:.1} rad/s)",
-                    lp.printed, lp.lowest_critical_gain.0, lp.lowest_critical_gain.1
-                ),
-            })
-            .collect();
-        let none = last_pole.iter().all(|lp| lp.for_critical_500.is_none());
-        notes.push(format!(
-            "Moving one pole of G with the others, the zero and the low-frequency gain held (the \"scaling\" of §3.1): {}.{}",
-            parts.join("; "),
-            if none {
-                " No placement of any one pole makes K = 500 critical once the gain is scaled, which suggests the Routh step of §3.1 was done before the final scaling."
-            } else {
-                ""
-            }
-        ));
+/// The last-pole finding of [`last_pole`] in words.
+fn last_pole_note(last_pole: &[LastPole]) -> Option<String> {
+    if last_pole.is_empty() {
+        return None;
     }
-    Ok(Reproduction {
-        plant: plant.to_string(),
-        rate_sensor: options.rate_sensor.to_string(),
-        plant_gain_scale: scale,
-        critical_gain: kc,
-        claims,
-        definitions,
-        scales,
-        last_pole,
-        notes,
-    })
+    let parts: Vec<String> = last_pole
+        .iter()
+        .map(|lp| match lp.for_critical_500 {
+            Some(b) => format!(
+                "the {:.0} rad/s pole gives {CRITICAL_GAIN} at {b:.2} rad/s",
+                lp.printed
+            ),
+            None => format!(
+                "the {:.0} rad/s pole gives at best {:.0} (at {:.1} rad/s)",
+                lp.printed, lp.lowest_critical_gain.0, lp.lowest_critical_gain.1
+            ),
+        })
+        .collect();
+    let none = last_pole.iter().all(|lp| lp.for_critical_500.is_none());
+    Some(format!(
+        "Moving one pole of G with the others, the zero and the low-frequency gain held (the \"scaling\" of §3.1): {}.{}",
+        parts.join("; "),
+        if none {
+            format!(
+                " No placement of any one pole makes K = {CRITICAL_GAIN} critical once the gain is scaled, which suggests the Routh step of §3.1 was done before the final scaling."
+            )
+        } else {
+            String::new()
+        }
+    ))
+}
+
+/// `"the printed G"` → `"The printed G"`.
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().chain(c).collect(),
+        None => String::new(),
+    }
 }
 
 /// For each non-zero real pole of `plant`, the critical gain of the proportional loop as that
@@ -911,16 +1131,17 @@ fn last_pole(plant: &TransferFunction) -> Result<Vec<LastPole>> {
         let Some(&(bmin, kmin)) = vals.iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
             continue;
         };
-        // Where Kc = 500, if the curve crosses it: bisect the first bracketing pair.
+        // Where Kc = 500 (§3.1), if the curve crosses it: bisect the first bracketing pair.
+        let kc = CRITICAL_GAIN;
         let mut hit = None;
         for w in vals.windows(2) {
-            if (w[0].1 - 500.0).signum() != (w[1].1 - 500.0).signum() {
+            if (w[0].1 - kc).signum() != (w[1].1 - kc).signum() {
                 let (mut a, mut b) = (w[0].0, w[1].0);
-                let fa = w[0].1 - 500.0;
+                let fa = w[0].1 - kc;
                 for _ in 0..60 {
                     let m = 0.5 * (a + b);
                     match kc_at(m) {
-                        Some(k) if (k - 500.0).signum() == fa.signum() => a = m,
+                        Some(k) if (k - kc).signum() == fa.signum() => a = m,
                         _ => b = m,
                     }
                 }
@@ -989,14 +1210,14 @@ fn definition_matrix(
             };
             let mut e = errs.clone();
             if let Some(m) = v.as_number() {
-                e.push((m / thesis::BEST_P_RISE).ln().abs());
+                e.push((m / linear::BEST_P_RISE).ln().abs());
             } else {
                 e.push(f64::INFINITY);
             }
             rise.push(Cell {
                 case: format!("Best ℓ = 0 response ({})", mono.label()),
                 definition: def.label.into(),
-                thesis: Some(thesis::BEST_P_RISE),
+                thesis: Some(linear::BEST_P_RISE),
                 model: v,
             });
             let mean = e.iter().sum::<f64>() / e.len().max(1) as f64;
@@ -1092,26 +1313,38 @@ fn scales_needed(
     };
     vec![
         ScaleNeeded {
-            claim: "critical gain 500 (§3.1)".into(),
-            scale: Some(printed_kc / thesis::CRITICAL_GAIN),
+            claim: format!("critical gain {CRITICAL_GAIN} (§3.1)"),
+            scale: Some(printed_kc / CRITICAL_GAIN),
         },
         ScaleNeeded {
-            claim: "25 % overshoot at K = 300 (Test 1)".into(),
-            scale: solve(300.0, thesis::T1_P_OVERSHOOT),
+            claim: format!(
+                "{} % overshoot at K = {} (Test 1)",
+                linear::TEST1_P_OVERSHOOT,
+                TEST1.gain
+            ),
+            scale: solve(TEST1.gain, linear::TEST1_P_OVERSHOOT),
         },
         ScaleNeeded {
-            claim: "60 % overshoot at K = 500 (Test 2)".into(),
-            scale: solve(500.0, thesis::T2_P_OVERSHOOT),
+            claim: format!(
+                "{} % overshoot at K = {} (Test 2)",
+                linear::TEST2_P_OVERSHOOT,
+                TEST2.gain
+            ),
+            scale: solve(TEST2.gain, linear::TEST2_P_OVERSHOOT),
         },
     ]
 }
 
-/// The printed constants checked against the words around them (§2.3, §2.4, §3.2).
-fn sensor_claims(rate: &TransferFunction) -> Result<Vec<Claim>> {
+/// The printed constants checked against the words around them (§2.3, §2.4, §3.2); `loop_case`
+/// gives the closed loop the sensor's mode is compared with.
+fn sensor_claims(rate: &TransferFunction, loop_case: &Case) -> Result<Vec<Claim>> {
     let mut out = Vec::new();
     let poles = rate.poles()?;
+    let (wn, zeta) = piezogrip_thesis::STATED_SENSOR_MODE;
     if let Some(d) = dominant_pair(&poles) {
-        let (wn, zeta) = piezogrip_thesis::STATED_SENSOR_MODE;
+        // The sensor's denominator, monic: s² + c₁ s + c₀.
+        let den = rate.den();
+        let (c1, c0) = (den.coeff(1) / den.leading(), den.coeff(0) / den.leading());
         out.push(Claim::numeric(
             "sensor.natural_frequency",
             "§3.2, eq. (4)",
@@ -1119,8 +1352,17 @@ fn sensor_claims(rate: &TransferFunction) -> Result<Vec<Claim>> {
             wn,
             Value::number(d.natural_frequency, "rad/s"),
             "rad/s",
-            "√1.8e9 = 42,426 rad/s; with ζ = 0.3 the denominator would be s² + 2.52e4 s + 1.76e9.",
+            format!(
+                "√{} = {} rad/s; with ζ = {zeta} the denominator would be s² + {} s + {}.",
+                sci(c0),
+                thousands(d.natural_frequency),
+                sci(2.0 * zeta * wn),
+                sci(wn * wn)
+            ),
         ));
+        let slower = loop_case
+            .dominant_natural_frequency()
+            .map(|w| d.natural_frequency / w);
         out.push(Claim::numeric(
             "sensor.damping",
             "§3.2, eq. (4)",
@@ -1128,52 +1370,122 @@ fn sensor_claims(rate: &TransferFunction) -> Result<Vec<Claim>> {
             zeta,
             Value::number(d.damping_ratio, ""),
             "",
-            "1.4e4 / (2·42,426) = 0.165: the printed R(s) is about half as damped as stated. It hardly matters to the loop, whose dominant poles are 500× slower.",
+            format!(
+                "{} / (2·{}) = {:.3}: the printed R(s) is {:.2}× as damped as stated.{}",
+                sci(c1),
+                thousands(d.natural_frequency),
+                d.damping_ratio,
+                d.damping_ratio / zeta,
+                match slower {
+                    Some(r) => format!(
+                        " It hardly matters to the loop, whose dominant poles at Test 1's gain are {r:.0}× slower."
+                    ),
+                    None => String::new(),
+                }
+            ),
         ));
+        let stated_hz = linear::SENSOR_MODE_FREQUENCY;
         out.push(Claim::numeric(
             "sensor.mode_frequency",
             "§3.2",
-            "The \"25 kHz\" high-frequency mode vs the printed R(s)'s damped frequency (Hz)",
-            25e3,
+            &format!(
+                "The \"{:.0} kHz\" high-frequency mode vs the printed R(s)'s damped frequency (Hz)",
+                stated_hz / 1e3
+            ),
+            stated_hz,
             Value::number(d.pole.im / core::f64::consts::TAU, "Hz"),
             "Hz",
-            "42,000 rad/s is 6.7 kHz; 25 kHz would be 157,000 rad/s.",
+            format!(
+                "{} rad/s is {:.1} kHz; {:.0} kHz would be {} rad/s.",
+                thousands(wn),
+                wn / core::f64::consts::TAU / 1e3,
+                stated_hz / 1e3,
+                thousands((core::f64::consts::TAU * stated_hz / 1e3).round() * 1e3)
+            ),
         ));
     }
-    let rc_hz = 1.0 / (core::f64::consts::TAU * 1e6 * 10e-12);
+    let (r_in, c_film) = (linear::INPUT_RESISTANCE, linear::FILM_CAPACITANCE);
+    let rc_hz = 1.0 / (core::f64::consts::TAU * r_in * c_film);
     out.push(Claim::numeric(
         "sensor.rc_corner",
         "§2.3",
-        "Corner of the 1 MΩ / 10 pF input network (Hz), \"approximately 20 kHz\"",
-        20e3,
+        &format!(
+            "Corner of the {:.0} MΩ / {:.0} pF input network (Hz), \"approximately {:.0} kHz\"",
+            r_in / 1e6,
+            c_film / 1e-12,
+            linear::INPUT_CORNER / 1e3
+        ),
+        linear::INPUT_CORNER,
         Value::number(rc_hz, "Hz"),
         "Hz",
-        "1/(2π·1 MΩ·10 pF) = 15.9 kHz.",
+        format!(
+            "1/(2π·{:.0} MΩ·{:.0} pF) = {:.1} kHz.",
+            r_in / 1e6,
+            c_film / 1e-12,
+            rc_hz / 1e3
+        ),
     ));
     let (v0, v1) = piezogrip_thesis::STEP_REFERENCE;
     let g = piezogrip_thesis::GAUGE_FACTOR;
+    let (f0, f1) = piezogrip_thesis::STEP_FORCE;
+    let mv = |v: f64| 1e3 * v.abs();
     out.push(Claim::numeric(
         "reference.step_force",
         "§2.4",
-        "Final force of the −10 → −60 mV reference at 44 mV/N (thesis: 2.7 N)",
-        piezogrip_thesis::STEP_FORCE.1,
+        &format!(
+            "Final force of the −{:.0} → −{:.0} mV reference at {:.0} mV/N (thesis: {f1} N)",
+            mv(v0),
+            mv(v1),
+            mv(g)
+        ),
+        f1,
         Value::number(v1.abs() / g, "N"),
         "N",
         format!(
-            "60/44 = {:.3} N and 10/44 = {:.3} N: half the stated 0.45 → 2.7 N. The simulator resolves it with a gain of 0.5 in the offset circuit of Fig. 13 (22 mV/N at the adder).",
+            "{:.0}/{:.0} = {:.3} N and {:.0}/{:.0} = {:.3} N: half the stated {f0} → {f1} N. The simulator resolves it with a gain of 0.5 in the offset circuit of Fig. 13 ({:.0} mV/N at the adder).",
+            mv(v1),
+            mv(g),
             v1.abs() / g,
-            v0.abs() / g
+            mv(v0),
+            mv(g),
+            v0.abs() / g,
+            0.5 * mv(g)
         ),
     ));
     Ok(out)
+}
+
+/// `x` in the short scientific form the thesis prints (`1.8e9`, `2.52e4`): three significant
+/// digits, trailing zeros dropped.
+fn sci(x: f64) -> String {
+    let t = format!("{x:.2e}");
+    match t.split_once('e') {
+        Some((m, e)) => {
+            let m = m.trim_end_matches('0').trim_end_matches('.');
+            format!("{m}e{e}")
+        }
+        None => t,
+    }
+}
+
+/// `x` rounded to an integer with thousands separators (`42,426`).
+fn thousands(x: f64) -> String {
+    let s = format!("{:.0}", x.abs());
+    let mut out = String::new();
+    for (i, ch) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(ch);
+    }
+    if x < 0.0 { format!("-{out}") } else { out }
 }
 
 fn notes(
     claims: &[Claim],
     defs: &DefinitionMatrix,
     scales: &[ScaleNeeded],
-    kc: f64,
-    calibrated: bool,
+    s: &Setup<'_>,
 ) -> Vec<String> {
     let count = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
     let mut notes = vec![format!(
@@ -1184,22 +1496,48 @@ fn notes(
         count(Verdict::NotReproduced),
         count(Verdict::NotApplicable)
     )];
-    if !calibrated {
+    if !s.options.calibrate {
+        let printed = s.which_plant() == "the printed G";
+        // Better or less damped than the thesis's figures: Test 1's proportional overshoot.
+        let model_os = claims
+            .iter()
+            .find(|c| c.id == "test1.p.overshoot")
+            .and_then(|c| c.model.as_number());
+        let damping = match model_os {
+            Some(o) if o < linear::TEST1_P_OVERSHOOT => "better damped than",
+            Some(_) => "no better damped than",
+            None => "not comparable with",
+        };
         notes.push(format!(
-            "The printed G(s) of eq. (3) has a critical gain of {kc:.1}, not the 500 that §3.1 says was used to place its last pole. \
+            "{} has a critical gain of {:.1}, not the {CRITICAL_GAIN} that §3.1 says was used to place its last pole. \
              The qualitative results hold — rate feedback removes overshoot, damps the loop, and makes its damping far less sensitive to K — \
-             but the printed model is better damped than the thesis's figures at the same K."
+             but {} is {damping} the thesis's figures at the same K.",
+            if printed { "The printed G(s) of eq. (3)".to_string() } else { format!("G(s) = {}", s.plant) },
+            s.kc,
+            if printed { "the printed model" } else { "this model" },
         ));
     }
     let fmt = |s: &ScaleNeeded| match s.scale {
         Some(c) => format!("{c:.2}× for {}", s.claim),
         None => format!("no scale for {}", s.claim),
     };
-    notes.push(format!(
-        "No single gain error explains all three proportional-loop claims: the plant gain would have to be {}. \
-         The figures of Chapter IV were evidently computed with a model other than the printed eq. (3); `--calibrate` reruns the table with the first of these scales.",
-        scales.iter().map(fmt).collect::<Vec<_>>().join(", ")
-    ));
+    let found: Vec<f64> = scales.iter().filter_map(|s| s.scale).collect();
+    let spread = found.iter().fold(0.0_f64, |a, &c| a.max(c))
+        / found.iter().fold(f64::INFINITY, |a, &c| a.min(c));
+    let agree = found.len() == scales.len() && spread <= 1.1;
+    notes.push(if agree {
+        format!(
+            "One gain error explains all three proportional-loop claims: the plant gain would have to be {}; `--calibrate` reruns the table with the first of these scales.",
+            scales.iter().map(fmt).collect::<Vec<_>>().join(", ")
+        )
+    } else {
+        format!(
+            "No single gain error explains all three proportional-loop claims: the plant gain would have to be {}. \
+             The figures of Chapter IV were evidently computed with a model other than {}; `--calibrate` reruns the table with the first of these scales.",
+            scales.iter().map(fmt).collect::<Vec<_>>().join(", "),
+            if s.which_plant() == "the printed G" { "the printed eq. (3)" } else { "this one" }
+        )
+    });
     for q in ["rise time", "settling time"] {
         if let Some(r) = defs.readings.iter().find(|r| r.quantity == q && r.best) {
             notes.push(format!(

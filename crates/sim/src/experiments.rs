@@ -26,7 +26,10 @@ use crate::summary::Summary;
 use piezogrip_lti::{StepInfoOptions, stability_range, step_info};
 use piezogrip_plant::reference::THESIS_STEP;
 use piezogrip_plant::{Apparatus, PowerStageKind};
-use piezogrip_thesis::{Claim, ForceLoop, LoopKind, Value, Verdict};
+use piezogrip_thesis::numbers::experiments;
+use piezogrip_thesis::{
+    CRITICAL_GAIN, Claim, ForceLoop, LoopKind, STEP_FORCE, TEST1, TEST2, Value, Verdict,
+};
 use rayon::prelude::*;
 
 /// PD gains K searched for Test 2's fastest monotonic response.
@@ -43,11 +46,6 @@ pub const OSCILLATION_THRESHOLD: f64 = 0.1;
 /// Setpoints (N) searched for the impact test's peak ratio besides Test 1's 2.7 N: Fig. 29's
 /// setpoint is not stated.
 const IMPACT_SETPOINTS: [f64; 4] = [0.5, 1.0, 1.5, 2.0];
-
-/// Test 1's feedforward gain (§4.1), also used for the impact test.
-pub const TEST1_GAIN: f64 = 300.0;
-/// Test 1's rate gain (§4.1).
-pub const TEST1_RATE_GAIN: f64 = 25.0;
 
 const FIG1: ControllerChoice = ControllerChoice::Analog {
     law: LoopKind::Fig1,
@@ -197,100 +195,164 @@ fn bounded(
 
 /// Runs every experiment and returns the table.
 pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
-    let app = apparatus.with_power_stage(PowerStageKind::Pwm);
-    let lin_app = apparatus.with_power_stage(PowerStageKind::Linear);
-    let v_per_n = app.adder_volts_per_newton();
-    let (f0, setpoint) = step_forces(&app);
-    let (k1, l1) = (TEST1_GAIN, TEST1_RATE_GAIN);
-    let mut rows = Vec::new();
+    let rig = Rig::new(apparatus);
+    let mut rows = dc_claims(&rig)?;
+    rows.extend(open_loop_claims(&rig)?);
+    let (closed, p1, pd1) = closed_loop_claims(&rig)?;
+    rows.extend(closed);
+    rows.extend(test1_claims(&rig, &p1, &pd1)?);
+    rows.extend(test2_claims(&rig)?);
+    rows.extend(impact_claims(&rig)?);
+    Ok(rows)
+}
 
-    // Figs. 16–17.
-    let (dc_lin, _) = scenarios::dc_response(&lin_app, 0.4, 1)?;
-    let (dc_pwm, _) = scenarios::dc_response(&app, 0.4, 1)?;
-    rows.push(Claim::numeric(
-        "dc.linear.dead_zone",
-        "§3.1, Fig. 16",
-        "dead zone of the continuous amplifier",
-        2.0,
-        Value::number(dc_lin.dead_zone, "V"),
-        "V",
-        format!(
-            "brush film ({:.1} V) plus break-away friction ({:.2} V); staircase resolution 0.25 V",
-            app.motor.brush_drop,
-            app.gearbox.static_torque
-                * (app.motor.armature_resistance + app.power.series_resistance)
-                / app.motor.torque_constant
-        ),
-    ));
-    rows.push(Claim::flag(
-        "dc.pwm.no_dead_zone",
-        "§3.1, Fig. 17",
-        "the PWM removes the dead zone (start voltage below a quarter of the continuous amplifier's)",
-        true,
-        dc_pwm.dead_zone < 0.25 * dc_lin.dead_zone,
-        format!(
-            "PWM starts at {:.2} V: every pulse breaks the brush film and carries the full 1 A, which no static friction holds",
-            dc_pwm.dead_zone
-        ),
-    ));
+/// What every group of experiments runs on: the apparatus with each power stage and the
+/// thesis's step on its adder scale.
+struct Rig<'a> {
+    /// The apparatus as given.
+    apparatus: &'a Apparatus,
+    /// With the PWM stage the thesis built (§2.1).
+    app: Apparatus,
+    /// With the continuous amplifier of Fig. 15.
+    lin_app: Apparatus,
+    /// The adder's scale, V/N.
+    v_per_n: f64,
+    /// The step's initial force, N.
+    f0: f64,
+    /// The step's setpoint, N.
+    setpoint: f64,
+}
 
-    // Fig. 18.
+impl<'a> Rig<'a> {
+    fn new(apparatus: &'a Apparatus) -> Self {
+        let app = apparatus.with_power_stage(PowerStageKind::Pwm);
+        let lin_app = apparatus.with_power_stage(PowerStageKind::Linear);
+        let v_per_n = app.adder_volts_per_newton();
+        let (f0, setpoint) = step_forces(&app);
+        Self {
+            apparatus,
+            app,
+            lin_app,
+            v_per_n,
+            f0,
+            setpoint,
+        }
+    }
+}
+
+/// §3.1, Figs. 16–17: the dead zone of the continuous amplifier, and the PWM without it.
+fn dc_claims(rig: &Rig<'_>) -> Result<Vec<Claim>> {
+    let app = &rig.app;
+    let (dc_lin, _) = scenarios::dc_response(&rig.lin_app, 0.4, 1)?;
+    let (dc_pwm, _) = scenarios::dc_response(app, 0.4, 1)?;
+    let levels = scenarios::dc_levels();
+    let resolution = levels
+        .get(1)
+        .zip(levels.first())
+        .map_or(f64::NAN, |(b, a)| b - a);
+    Ok(vec![
+        Claim::numeric(
+            "dc.linear.dead_zone",
+            "§3.1, Fig. 16",
+            "dead zone of the continuous amplifier",
+            experiments::DEAD_ZONE,
+            Value::number(dc_lin.dead_zone, "V"),
+            "V",
+            format!(
+                "brush film ({:.1} V) plus break-away friction ({:.2} V); staircase resolution {resolution:.2} V",
+                app.motor.brush_drop,
+                app.gearbox.static_torque
+                    * (app.motor.armature_resistance + app.power.series_resistance)
+                    / app.motor.torque_constant
+            ),
+        ),
+        Claim::flag(
+            "dc.pwm.no_dead_zone",
+            "§3.1, Fig. 17",
+            "the PWM removes the dead zone (start voltage below a quarter of the continuous amplifier's)",
+            true,
+            dc_pwm.dead_zone < 0.25 * dc_lin.dead_zone,
+            format!(
+                "PWM starts at {:.2} V: every pulse breaks the brush film and carries the full 1 A, which no static friction holds",
+                dc_pwm.dead_zone
+            ),
+        ),
+    ])
+}
+
+/// §3.1, Fig. 18: the open-loop steps at two drive voltages.
+fn open_loop_claims(rig: &Rig<'_>) -> Result<Vec<Claim>> {
+    let (app, v_per_n) = (&rig.app, rig.v_per_n);
+    let (high, low) = (experiments::OPEN_LOOP_HIGH, experiments::OPEN_LOOP_LOW);
+    let t_end = experiments::OPEN_LOOP_SATURATION_TIME;
+    // "Saturated": moves < 3 % over the last 0.5 s of the record.
+    let t_half = t_end - 0.5;
     let at = |run: &crate::Run, t: f64| {
         let tr = &run.trace;
         tr.force_signal[tr.time.partition_point(|&x| x < t).min(tr.len() - 1)]
     };
     let (ol7, ol2) = rayon::join(
-        || scenarios::open_loop_step(&app, 7.0, 2.0, 1),
-        || scenarios::open_loop_step(&app, 2.0, 2.0, 1),
+        || scenarios::open_loop_step(app, high.drive, t_end, 1),
+        || scenarios::open_loop_step(app, low.drive, t_end, 1),
     );
     let (ol7, ol2) = (ol7?, ol2?);
-    let (v7, v7_half, v2) = (at(&ol7, 2.0), at(&ol7, 1.5), at(&ol2, 2.0));
+    let (v7, v7_half, v2) = (at(&ol7, t_end), at(&ol7, t_half), at(&ol2, t_end));
     let clutch = app.linkage.force_limit * v_per_n;
-    rows.push(Claim::flag(
+    let mut rows = vec![Claim::flag(
         "ol.7v.saturates",
         "§3.1, Fig. 18a",
-        "the 7 V response has saturated within 2 s (it moves < 3 % over the last 0.5 s)",
+        &format!(
+            "the {} V response has saturated within {t_end} s (it moves < 3 % over the last 0.5 s)",
+            high.drive
+        ),
         true,
         (v7 - v7_half).abs() < 0.03 * v7.abs(),
         format!(
-            "{:.0} mV at 1.5 s, {:.0} mV at 2 s: at the {:.0} N slip clutch ({:.0} mV), not at a motor stall",
+            "{:.0} mV at {t_half} s, {:.0} mV at {t_end} s: at the {:.0} N slip clutch ({:.0} mV), not at a motor stall",
             v7_half * 1e3,
             v7 * 1e3,
             app.linkage.force_limit,
             clutch * 1e3
         ),
-    ));
+    )];
     rows.push(Claim::flag(
         "ol.2v.lower",
         "§3.1, Fig. 18b",
-        "the 2 V response rises more slowly and stays below the 7 V response",
+        &format!(
+            "the {} V response rises more slowly and stays below the {} V response",
+            low.drive, high.drive
+        ),
         true,
         v2 < v7 && at(&ol2, 0.5) < at(&ol7, 0.5),
         format!(
-            "{:.0} mV at 0.5 s and {:.0} mV at 2 s, against {:.0} and {:.0} mV",
+            "{:.0} mV at 0.5 s and {:.0} mV at {t_end} s, against {:.0} and {:.0} mV",
             at(&ol2, 0.5) * 1e3,
             v2 * 1e3,
             at(&ol7, 0.5) * 1e3,
             v7 * 1e3
         ),
     ));
-    let v2_half = at(&ol2, 1.5);
+    let v2_half = at(&ol2, t_half);
     let saturated2 = (v2 - v2_half).abs() < 0.03 * v2.abs();
     rows.push(Claim::flag(
         "ol.2v.saturates",
         "§3.1, Fig. 18b",
-        "the 2 V response saturates within 2 s (it moves < 3 % over the last 0.5 s)",
+        &format!(
+            "the {} V response saturates within {t_end} s (it moves < 3 % over the last 0.5 s)",
+            low.drive
+        ),
         true,
         saturated2,
         format!(
-            "{:.0} mV at 1.5 s, {:.0} mV at 2 s: the ratcheting drive keeps closing toward the clutch",
+            "{:.0} mV at {t_half} s, {:.0} mV at {t_end} s: the ratcheting drive keeps closing toward the clutch",
             v2_half * 1e3,
             v2 * 1e3
         ),
     ));
     // What Fig. 18's plateaus would mean as motor stalls: c N per volt of drive, and a
     // proportional loop stopping where c·K·v_per_n·(r − F) = F.
-    let c = 0.100 / v_per_n / 7.0;
+    let k1 = TEST1.gain;
+    let c = high.level / v_per_n / high.drive;
     let droop = 100.0 / (1.0 + c * v_per_n * k1);
     let ratchet = app.gearbox.static_efficiency
         * app.motor.torque_constant
@@ -298,7 +360,9 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
         / (app.motor.armature_resistance + app.power.series_resistance)
         / app.transmission();
     let stall_note = format!(
-        "read as a motor stall, 100 mV for 7 V is {c:.2} N/V, and a loop on such a drive stops at F/r = α/(1 + α), α = {:.4}·K: {droop:.0} % short at K = {k1}, against §3.1's tracking without steady-state error; here the PWM's full-current pulses ratchet the self-locking drive up to {:.0} N, past the {:.0} N clutch",
+        "read as a motor stall, {:.0} mV for {} V is {c:.2} N/V, and a loop on such a drive stops at F/r = α/(1 + α), α = {:.4}·K: {droop:.0} % short at K = {k1}, against §3.1's tracking without steady-state error; here the PWM's full-current pulses ratchet the self-locking drive up to {:.0} N, past the {:.0} N clutch",
+        high.level * 1e3,
+        high.drive,
         c * v_per_n,
         ratchet,
         app.linkage.force_limit
@@ -306,8 +370,8 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
     rows.push(Claim::numeric(
         "ol.7v.level",
         "§3.1, Fig. 18a",
-        "force signal 2 s after a 7 V step",
-        0.100,
+        &format!("force signal {t_end} s after a {} V step", high.drive),
+        high.level,
         Value::number(v7, "V"),
         "V",
         stall_note,
@@ -315,42 +379,66 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
     rows.push(Claim::numeric(
         "ol.2v.level",
         "§3.1, Fig. 18b",
-        "force signal 2 s after a 2 V step",
-        0.030,
+        &format!("force signal {t_end} s after a {} V step", low.drive),
+        low.level,
         Value::number(v2, "V"),
         "V",
-        "the 2 V drive ratchets toward the same clutch limit, more slowly",
+        format!(
+            "the {} V drive ratchets toward the same clutch limit, more slowly",
+            low.drive
+        ),
     ));
     rows.push(Claim::numeric(
         "ol.ratio",
         "§3.1, Fig. 18",
-        "ratio of the 7 V and 2 V plateaus (100 mV / 30 mV)",
-        0.100 / 0.030,
+        &format!(
+            "ratio of the {} V and {} V plateaus ({:.0} mV / {:.0} mV)",
+            high.drive,
+            low.drive,
+            high.level * 1e3,
+            low.level * 1e3
+        ),
+        high.level / low.level,
         if saturated2 {
             Value::number(v7 / v2, "")
         } else {
-            Value::undefined("the 2 V response has no plateau within 2 s")
+            Value::undefined(format!(
+                "the {} V response has no plateau within {t_end} s",
+                low.drive
+            ))
         },
         "",
-        "a stall proportional to the drive would give 7/2; this drive stalls only at the clutch",
+        format!(
+            "a stall proportional to the drive would give {}/{}; this drive stalls only at the clutch",
+            high.drive, low.drive
+        ),
     ));
+    Ok(rows)
+}
 
-    // §3.1's closed-loop facts: tracking without steady-state error, instability above K ≈ 500.
+/// §3.1's closed-loop facts: tracking without steady-state error, instability above K ≈ 500.
+/// Also returns Test 1's two force steps, which [`test1_claims`] reads.
+fn closed_loop_claims(rig: &Rig<'_>) -> Result<(Vec<Claim>, crate::Run, crate::Run)> {
+    let (app, setpoint) = (&rig.app, rig.setpoint);
+    let (k1, l1) = (TEST1.gain, TEST1.rate_gain);
     let (p1, pd1) = rayon::join(
-        || scenarios::force_step(&app, FIG1, k1, 0.0, 2.0, 1),
-        || scenarios::force_step(&app, FIG1, k1, l1, 2.0, 1),
+        || scenarios::force_step(app, FIG1, k1, 0.0, 2.0, 1),
+        || scenarios::force_step(app, FIG1, k1, l1, 2.0, 1),
     );
     let (p1, pd1) = (p1?, pd1?);
     let (e_p, e_pd) = (
-        step_error_percent(&app, &p1.summary),
-        step_error_percent(&app, &pd1.summary),
+        step_error_percent(app, &p1.summary),
+        step_error_percent(app, &pd1.summary),
     );
     let e_max = if e_p.abs() > e_pd.abs() { e_p } else { e_pd };
-    rows.push(bounded(
+    let (f0, f1) = STEP_FORCE;
+    let mut rows = vec![bounded(
         "closed.steady_state_error",
         "§3.1",
-        "steady-state error of the 0.45 → 2.7 N step, % of the step (\"can track step inputs without steady-state error\"; ≤ 3 % counts)",
-        Value::number(0.0, "%"),
+        &format!(
+            "steady-state error of the {f0} → {f1} N step, % of the step (\"can track step inputs without steady-state error\"; ≤ 3 % counts)"
+        ),
+        Value::number(experiments::STEADY_STATE_ERROR, "%"),
         Value::number(e_max, "%"),
         if e_max.abs() <= 3.0 {
             Verdict::Reproduced
@@ -362,8 +450,8 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
         format!(
             "K = {k1}: {e_p:.1} % without and {e_pd:.1} % with ℓ = {l1} after 2 s; the full-current PWM pulses break the self-locking drive's friction at any duty, so the loop keeps closing until u = 0"
         ),
-    ));
-    let (lo, hi) = critical_gain(&app, 300.0, 1000.0, 6)?;
+    )];
+    let (lo, hi) = critical_gain(app, 300.0, 1000.0, 6)?;
     let k_crit = 0.5 * (lo + hi);
     let (a, b) = ForceLoop::thesis(LoopKind::Fig1, 1.0, 0.0).locus_polys();
     let linear_crit = stability_range(&a, &b, 1.0, 1e5)?.and_then(|r| r.upper);
@@ -371,7 +459,7 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
         "closed.critical_gain",
         "§3.1",
         "feedforward gain above which the proportional loop becomes unstable (sustained oscillation of the force step)",
-        500.0,
+        CRITICAL_GAIN,
         Value::number(k_crit, ""),
         "",
         format!(
@@ -380,8 +468,13 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
             1.0 + app.object.stiffening * setpoint
         ),
     ));
+    Ok((rows, p1, pd1))
+}
 
-    // Test 1 (Fig. 27).
+/// §4.2 Test 1, Fig. 27: overshoot suppression at Test 1's gains, from the runs `p1` (ℓ = 0)
+/// and `pd1` (Test 1's ℓ).
+fn test1_claims(rig: &Rig<'_>, p1: &crate::Run, pd1: &crate::Run) -> Result<Vec<Claim>> {
+    let (k1, l1) = (TEST1.gain, TEST1.rate_gain);
     let opts = StepInfoOptions::default();
     let lin_p = step_info(
         &ForceLoop::thesis(LoopKind::Fig1, k1, 0.0).closed_loop()?,
@@ -392,22 +485,22 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
         &opts,
     )?;
     let sim_os = p1.summary.overshoot.unwrap_or(0.0);
-    rows.push(Claim::flag(
+    let mut rows = vec![Claim::flag(
         "test1.p.larger_oscillation",
         "§4.2 Test 1, Fig. 27a",
-        "P-only (K = 300) oscillates more than the linear model",
+        &format!("P-only (K = {k1}) oscillates more than the linear model"),
         true,
         sim_os > lin_p.overshoot,
         format!(
             "overshoot {sim_os:.1} % (of the step to the final force) vs {:.1} % for eq. (3)",
             lin_p.overshoot
         ),
-    ));
+    )];
     let pd_os = pd1.summary.overshoot.unwrap_or(f64::NAN);
     rows.push(Claim::flag(
         "test1.pd.no_overshoot",
         "§4.2 Test 1, Fig. 27b",
-        "with ℓ = 25 the overshoot is suppressed (< 2 %)",
+        &format!("with ℓ = {l1} the overshoot is suppressed (< 2 %)"),
         true,
         pd_os < 2.0,
         format!("overshoot {pd_os:.2} %"),
@@ -416,11 +509,14 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
         (Some(a), Some(b)) => Some(a / b),
         _ => None,
     };
+    let f0 = rig.f0;
     rows.push(Claim::numeric(
         "test1.pd.rise_ratio",
         "§4.2 Test 1, Fig. 27",
-        "rise time with ℓ = 25 over rise time without (\"virtually unaffected\")",
-        1.0,
+        &format!(
+            "rise time with ℓ = {l1} over rise time without (\"virtually unaffected\")"
+        ),
+        experiments::TEST1_RISE_RATIO,
         num_or(ratio, "", "a rise time is undefined"),
         "",
         {
@@ -436,7 +532,7 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
                         hi,
                     )
                 };
-                match (rise(&pd1), rise(&p1)) {
+                match (rise(pd1), rise(p1)) {
                     (Some(a), Some(b)) => format!("{:.2}", a / b),
                     _ => "undefined".into(),
                 }
@@ -449,41 +545,50 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
             )
         },
     ));
+    Ok(rows)
+}
 
-    // Test 2 (Fig. 28).
+/// §4.2 Test 2, Fig. 28: the best monotonic response without and with rate feedback.
+fn test2_claims(rig: &Rig<'_>) -> Result<Vec<Claim>> {
+    let (app, f0, setpoint) = (&rig.app, rig.f0, rig.setpoint);
     let pd_gains: Vec<(f64, f64)> = TEST2_PD_GAINS
         .iter()
         .flat_map(|&k| TEST2_PD_RATE_GAINS.iter().map(move |&l| (k, l)))
         .collect();
     let (best_p, best_pd) = rayon::join(
-        || largest_monotone_gain(&app, 10.0, 300.0, 7, 5.0),
-        || fastest_monotonic(&app, &pd_gains, 2.0),
+        || largest_monotone_gain(app, 10.0, 300.0, 7, 5.0),
+        || fastest_monotonic(app, &pd_gains, 2.0),
     );
     let ((k_mono, s_mono), best_pd) = (best_p?, best_pd?);
     let p_rise = s_mono.rise_time_to_setpoint;
-    rows.push(Claim::numeric(
+    let mut rows = vec![Claim::numeric(
         "test2.p.best_rise",
         "§4.2 Test 2, Fig. 28b",
         "rise time of the best monotonic P-only response",
-        2.0,
-        num_or(p_rise, "s", "the best monotonic gain does not reach 90 % of the step"),
+        experiments::TEST2_P_RISE,
+        num_or(
+            p_rise,
+            "s",
+            "the best monotonic gain does not reach 90 % of the step",
+        ),
         "s",
         format!(
             "largest monotonic K = {k_mono:.0} (dip {:.1} % of the step); near the setpoint the drive ratchets forward pulse by pulse, so the last part of the rise is a slow creep",
             s_mono.max_dip / (setpoint - f0) * 100.0
         ),
-    ));
+    )];
     rows.push(Claim::numeric(
         "test2.pd.best_rise",
         "§4.2 Test 2, Fig. 28a",
         "minimum rise time with K and ℓ increased together",
-        0.090,
+        experiments::TEST2_PD_RISE,
         num_or(best_pd.map(|b| b.2), "s", "no monotonic gain pair"),
         "s",
         match best_pd {
             Some((k, l, _)) => format!(
-                "best at K = {k}, ℓ = {l}: with u at the 15 V rail the jaw closes at {:.0} mm/s, and the contact is stiffer at the setpoint than eq. (3)",
-                free_speed(&app) * 1e3
+                "best at K = {k}, ℓ = {l}: with u at the {:.0} V rail the jaw closes at {:.0} mm/s, and the contact is stiffer at the setpoint than eq. (3)",
+                app.power.supply_voltage,
+                free_speed(app) * 1e3
             ),
             None => "no gain pair in the sweep is monotonic".into(),
         },
@@ -497,21 +602,31 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
         "§4.2 Test 2",
         "rate feedback improves the response time by more than an order of magnitude",
         true,
-        speedup.is_some_and(|s| s > 10.0),
+        speedup.is_some_and(|s| s > experiments::SPEEDUP),
         match speedup {
-            Some(s) => format!("{s:.0}× (thesis: 2 s / 90 ms = 22×)"),
+            Some(s) => format!(
+                "{s:.0}× (thesis: {} s / {:.0} ms = {:.0}×)",
+                experiments::TEST2_P_RISE,
+                experiments::TEST2_PD_RISE * 1e3,
+                experiments::TEST2_P_RISE / experiments::TEST2_PD_RISE
+            ),
             None => "a rise time is undefined".into(),
         },
     ));
+    Ok(rows)
+}
 
-    // Impact (Fig. 29).
+/// §4.2 Impact Test, Fig. 29: closing from open onto the object at Test 1's K.
+fn impact_claims(rig: &Rig<'_>) -> Result<Vec<Claim>> {
+    let (app, setpoint) = (&rig.app, rig.setpoint);
+    let (k1, l1) = (TEST1.gain, TEST1.rate_gain);
     let gap = scenarios::DEFAULT_GAP;
-    let lin = apparatus.linearized();
+    let lin = rig.apparatus.linearized();
     let (ip, (ipd, ilin)) = rayon::join(
-        || scenarios::impact(&app, FIG1, k1, 0.0, gap, 3.0, 1),
+        || scenarios::impact(app, FIG1, k1, 0.0, gap, 3.0, 1),
         || {
             rayon::join(
-                || scenarios::impact(&app, FIG1, k1, l1, gap, 3.0, 1),
+                || scenarios::impact(app, FIG1, k1, l1, gap, 3.0, 1),
                 || scenarios::impact(&lin, FIG1, k1, 0.0, gap, 1.0, 1),
             )
         },
@@ -520,14 +635,15 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
     let peak_ratio = ip.summary.peak_force / setpoint;
     // The thesis does not give Fig. 29's setpoint or gain: search both, so the verdict does not
     // hang on the 2.7 N and K = 300 read from Test 1.
-    let grid: Vec<(f64, f64)> = [k1, 500.0]
+    let k2 = TEST2.gain;
+    let grid: Vec<(f64, f64)> = [k1, k2]
         .iter()
         .flat_map(|&k| IMPACT_SETPOINTS.iter().map(move |&f| (k, f)))
         .collect();
     let searched = grid
         .par_iter()
         .map(|&(k, f)| {
-            scenarios::impact_to(&app, FIG1, k, 0.0, f, gap, 3.0, 1)
+            scenarios::impact_to(app, FIG1, k, 0.0, f, gap, 3.0, 1)
                 .map(|r| (r.summary.peak_force / f, k, f))
         })
         .collect::<Result<Vec<_>>>()?;
@@ -535,27 +651,32 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
         (peak_ratio, k1, setpoint),
         |a, b| if b.0 > a.0 { b } else { a },
     );
-    rows.push(bounded(
+    let bound = experiments::IMPACT_P_PEAK_RATIO;
+    let mut rows = vec![bounded(
         "impact.p.peak",
         "§4.2 Impact Test, Fig. 29a",
-        "P-only peak force over the setpoint (\"more than 300 percent\")",
-        Value::number(3.0, ""),
+        &format!(
+            "P-only peak force over the setpoint (\"more than {:.0} percent\")",
+            100.0 * bound
+        ),
+        Value::number(bound, ""),
         Value::number(peak_ratio, ""),
-        if peak_ratio > 3.0 {
+        if peak_ratio > bound {
             Verdict::Reproduced
-        } else if peak_ratio > 2.1 {
+        } else if peak_ratio > 0.7 * bound {
             Verdict::Approximate
         } else {
             Verdict::NotReproduced
         },
         format!(
-            "eq. (3)'s linear rig gives {:.2}: the force rises at eq. (3)'s gain × 15 V and the drive stops within its 100 and 50 rad/s lags once u falls; the stiffening contact adds the rest. Fig. 29's setpoint and K are not given: over {:.1}–{:.1} N and K = {k1}, 500 the largest is {:.2} (K = {best_k}, {best_f:.2} N)",
+            "eq. (3)'s linear rig gives {:.2}: the force rises at eq. (3)'s gain × {:.0} V and the drive stops within its 100 and 50 rad/s lags once u falls; the stiffening contact adds the rest. Fig. 29's setpoint and K are not given: over {:.1}–{:.1} N and K = {k1}, {k2} the largest is {:.2} (K = {best_k}, {best_f:.2} N)",
             ilin.summary.peak_force / setpoint,
+            app.power.supply_voltage,
             IMPACT_SETPOINTS[0],
             setpoint,
             best_ratio
         ),
-    ));
+    )];
     rows.push(Claim::flag(
         "impact.p.rebound",
         "§4.2 Impact Test, Fig. 29a",
@@ -592,7 +713,7 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
         "impact.p.settling",
         "§4.2 Impact Test, Fig. 29a",
         "P-only: damped by friction after (s from impact)",
-        2.0,
+        experiments::IMPACT_P_SETTLING,
         num_or(settle_after(&ip), "s", "does not settle"),
         "s",
         format!(
@@ -601,23 +722,30 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
         ),
     ));
     let ipd_os = ipd.summary.overshoot.unwrap_or(f64::NAN);
+    let few = experiments::IMPACT_PD_OVERSHOOT;
     rows.push(Claim::flag(
         "impact.pd.overshoot",
         "§4.2 Impact Test, Fig. 29b",
-        "PD at the same K \"exhibits only a few percent overshoot\" (≤ 5 %)",
+        &format!(
+            "PD at the same K \"exhibits only a few percent overshoot\" (≤ {few:.0} %)"
+        ),
         true,
-        ipd_os <= 5.0,
+        ipd_os <= few,
         format!(
             "overshoot {ipd_os:.1} % beyond the final force; peak {:.2} N = {:.0} % of the setpoint",
             ipd.summary.peak_force,
             ipd.summary.peak_force / setpoint * 100.0
         ),
     ));
+    let lin_pd = step_info(
+        &ForceLoop::thesis(LoopKind::Fig1, k1, l1).closed_loop()?,
+        &StepInfoOptions::default(),
+    )?;
     rows.push(Claim::numeric(
         "impact.pd.settling",
         "§4.2 Impact Test, Fig. 29b",
         "PD settling time after impact",
-        0.300,
+        experiments::IMPACT_PD_SETTLING,
         num_or(settle_after(&ipd), "s", "does not settle"),
         "s",
         format!(

@@ -127,9 +127,9 @@ pub struct ScenarioOptions {
 
 /// Default feedforward gain: K = 300, the thesis's Test 1 gain (§4.1); on the apparatus it
 /// overshoots more than eq. (3) does, as Fig. 27a's "larger oscillations" (§4.2).
-pub const DEFAULT_GAIN: f64 = 300.0;
+pub const DEFAULT_GAIN: f64 = piezogrip_thesis::TEST1.gain;
 /// Default rate gain: ℓ = 25 (§4.1, Test 1).
-pub const DEFAULT_RATE_GAIN: f64 = 25.0;
+pub const DEFAULT_RATE_GAIN: f64 = piezogrip_thesis::TEST1.rate_gain;
 /// Default gap before the impact test, m.
 pub const DEFAULT_GAP: f64 = 0.008;
 /// When the force-step's reference switches, s.

@@ -1,9 +1,11 @@
 //! The thesis's printed models, as named presets.
 //!
 //! Signals follow the thesis: the loop is closed in **volts at the adder** (Fig. 1). `G(s)` maps
-//! the motor-drive input voltage `u` (V) to the force-sensor signal (V, 44 mV/N, §2.4); `R(s)`
-//! maps that force signal to the rate-sensor buffer output (V), so the rate gain ℓ is
-//! dimensionless (V/V), as is the feedforward gain K.
+//! the motor-drive input voltage `u` (V) to the force signal at the adder (V, 22 mV/N: the
+//! gauge's 44 mV/N of §2.4 halved by the offset circuit of Fig. 13, the reading under which
+//! §2.4's −10 → −60 mV reference is the stated 0.45 → 2.7 N); `R(s)` maps that force signal
+//! to the rate-sensor buffer output (V), so the rate gain ℓ is dimensionless (V/V), as is the
+//! feedforward gain K.
 
 use piezogrip_lti::{Result, TransferFunction, parse};
 
@@ -23,9 +25,6 @@ pub const STEP_FORCE: (f64, f64) = (0.45, 2.7);
 
 /// The reference generator's output (V at the adder), §2.4: −10 mV → −60 mV (the adder inverts).
 pub const STEP_REFERENCE: (f64, f64) = (-0.010, -0.060);
-
-/// The stated instability limit of the proportional loop, §3.1.
-pub const STATED_CRITICAL_GAIN: f64 = 500.0;
 
 /// The stated parameters of the PVDF sensor's second-order band-pass, §3.2: natural frequency
 /// (rad/s) and damping ratio.
