@@ -2,10 +2,10 @@
 
 use crate::error::{Error, Result};
 use crate::html::{RenderedFigure, Section, Table, claims_table, report};
-use crate::{FigureOptions, NamedFigure};
+use crate::{FigureOptions, NamedFigure, Unavailable};
 use piezogrip_plot::{Size, render_svg};
 use piezogrip_reproduce::{Options, Reproduction, reproduce};
-use piezogrip_tune::{Problem, tune_linear};
+use piezogrip_tune::{Outcome, Problem, tune_linear};
 
 fn render(f: &NamedFigure) -> Result<RenderedFigure> {
     let svg = render_svg(&f.figure, Size::default()).map_err(|source| Error::Plot {
@@ -25,6 +25,143 @@ fn take(figs: &[RenderedFigure], names: &[&str]) -> Vec<RenderedFigure> {
         .iter()
         .filter_map(|n| figs.iter().find(|f| f.name == *n).cloned())
         .collect()
+}
+
+/// The figures of `names` that could not be computed, as paragraphs.
+fn missing(unavailable: &[Unavailable], names: &[&str]) -> Vec<String> {
+    unavailable
+        .iter()
+        .filter(|u| names.contains(&u.name.as_str()))
+        .map(|u| u.to_string())
+        .collect()
+}
+
+/// The models in words: the plant's type and relative degree, the sensor's form.
+fn models_paragraphs(opts: &FigureOptions, r: &Reproduction) -> Vec<String> {
+    let (g, rs) = (&opts.plant, &opts.rate_sensor);
+    let label = |printed: bool, eq: &str| {
+        if printed {
+            format!("eq. ({eq})")
+        } else {
+            format!("given in place of eq. ({eq})")
+        }
+    };
+    let plant_type = g.den().zero_root_multiplicity();
+    let relative_degree = g.den().degree() as i64 - g.num().degree() as i64;
+    let eq2 = if plant_type == 1 && g.den().degree() >= 2 {
+        format!(
+            ", built from an exponential and an integral component (eq. (2)) and {} more pole(s)",
+            g.den().degree() - 2
+        )
+    } else {
+        String::new()
+    };
+    let band_pass =
+        rs.den().degree() == 2 && rs.num().degree() == 1 && rs.num().zero_root_multiplicity() == 1;
+    let sensor = if band_pass {
+        "the sensor is a second-order band-pass".to_string()
+    } else {
+        format!(
+            "the sensor has {} pole(s) and {} zero(s)",
+            rs.den().degree(),
+            rs.num().degree()
+        )
+    };
+    vec![
+        format!(
+            "G(s) = {} ({}); R(s) = {} ({}).",
+            r.plant,
+            label(*g == piezogrip_thesis::plant(), "3"),
+            r.rate_sensor,
+            label(*rs == piezogrip_thesis::rate_sensor(), "4")
+        ),
+        format!(
+            "The plant is type {plant_type} with relative degree {relative_degree}{eq2}; {sensor}. Loop signals are volts at the adder (22 mV/N)."
+        ),
+    ]
+}
+
+/// The tuning section's paragraph and table; a tune that fails says so instead of a row.
+fn tuning(opts: &FigureOptions) -> (Vec<String>, Table) {
+    let p = Problem {
+        plant: opts.plant.clone(),
+        rate_sensor: opts.rate_sensor.clone(),
+        ..Problem::thesis()
+    };
+    let mono = Problem {
+        constraints: vec![
+            piezogrip_tune::Constraint::MaxOvershoot(0.0),
+            piezogrip_tune::Constraint::Monotonic,
+        ],
+        ..p.clone()
+    };
+    let runs: Vec<(&str, piezogrip_tune::Result<Outcome>)> = vec![
+        ("zero overshoot, with rate feedback", tune_linear(&p)),
+        ("zero overshoot, ℓ = 0", tune_linear(&p.proportional_only())),
+        ("dy/dt ≥ 0, with rate feedback", tune_linear(&mono)),
+        ("dy/dt ≥ 0, ℓ = 0", tune_linear(&mono.proportional_only())),
+    ];
+    let row = |name: &str, o: &piezogrip_tune::Result<Outcome>| match o {
+        Ok(o) => vec![
+            name.to_string(),
+            format!("{:.2}", o.best.gain),
+            format!("{:.3}", o.best.rate_gain),
+            format!("{:.2} ms", o.best.rise_time * 1e3),
+            format!("{:.1} ms", o.best.settling_time * 1e3),
+            format!("{:.4} %", o.best.overshoot),
+        ],
+        Err(e) => vec![
+            name.to_string(),
+            format!("not available: {e}"),
+            String::new(),
+            String::new(),
+            String::new(),
+            String::new(),
+        ],
+    };
+    let b = &p.bounds;
+    let printed = opts.plant == piezogrip_thesis::plant();
+    let table = Table {
+        caption: format!(
+            "Tuned gains on the {} model (K ∈ {}..{}, ℓ ∈ {}..{}, Figure 1 loop)",
+            if printed { "printed" } else { "given" },
+            b.gain.0,
+            b.gain.1,
+            b.rate_gain.0,
+            b.rate_gain.1
+        ),
+        headers: [
+            "Constraint",
+            "K",
+            "ℓ",
+            "Rise",
+            "Settling (2 %)",
+            "Overshoot",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+        rows: runs.iter().map(|(n, o)| row(n, o)).collect(),
+    };
+    let paragraph = match (&runs[0].1, &runs[1].1, &runs[2].1, &runs[3].1) {
+        (Ok(best), Ok(best_p), Ok(best_m), Ok(best_mp)) => format!(
+            "The fastest zero-overshoot step the {} model allows is {:.1} ms at K = {:.0}, ℓ = {:.1}; without rate feedback {:.1} ms (ratio {:.2}). Under dy/dt ≥ 0 the ratio is {:.1}{}.",
+            if printed { "printed" } else { "given" },
+            best.best.rise_time * 1e3,
+            best.best.gain,
+            best.best.rate_gain,
+            best_p.best.rise_time * 1e3,
+            best_p.best.rise_time / best.best.rise_time,
+            best_mp.best.rise_time / best_m.best.rise_time,
+            if best_mp.best.rise_time / best_m.best.rise_time >= 10.0 {
+                ": the thesis's order of magnitude"
+            } else {
+                ", short of the thesis's order of magnitude"
+            }
+        ),
+        _ => "Some of the tunes found no feasible gains for this model: see the table.".into(),
+    };
+    (vec![paragraph], table)
 }
 
 fn definition_tables(r: &Reproduction) -> Vec<Table> {
@@ -93,72 +230,33 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
                 calibrate: false,
             })
         },
-        || crate::all(opts, progress),
+        || crate::figure_set(opts, progress),
     );
     let r = r?;
-    let (figs, sim) = figs?;
-    let rendered: Vec<RenderedFigure> = figs.iter().map(render).collect::<Result<_>>()?;
-    let p = Problem {
-        plant: opts.plant.clone(),
-        rate_sensor: opts.rate_sensor.clone(),
-        ..Problem::thesis()
-    };
-    let best = tune_linear(&p)?;
-    let best_p = tune_linear(&p.proportional_only())?;
-    let mono = Problem {
-        constraints: vec![
-            piezogrip_tune::Constraint::MaxOvershoot(0.0),
-            piezogrip_tune::Constraint::Monotonic,
-        ],
-        ..p.clone()
-    };
-    let best_m = tune_linear(&mono)?;
-    let best_mp = tune_linear(&mono.proportional_only())?;
-    let row = |name: &str, o: &piezogrip_tune::Outcome| {
-        vec![
-            name.to_string(),
-            format!("{:.2}", o.best.gain),
-            format!("{:.3}", o.best.rate_gain),
-            format!("{:.2} ms", o.best.rise_time * 1e3),
-            format!("{:.1} ms", o.best.settling_time * 1e3),
-            format!("{:.4} %", o.best.overshoot),
-        ]
-    };
-    let tuned = Table {
-        caption: "Tuned gains on the printed model (K ∈ 50..1200, ℓ ∈ 0..80, Figure 1 loop)".into(),
-        headers: [
-            "Constraint",
-            "K",
-            "ℓ",
-            "Rise",
-            "Settling (2 %)",
-            "Overshoot",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect(),
-        rows: vec![
-            row("zero overshoot, with rate feedback", &best),
-            row("zero overshoot, ℓ = 0", &best_p),
-            row("dy/dt ≥ 0, with rate feedback", &best_m),
-            row("dy/dt ≥ 0, ℓ = 0", &best_mp),
-        ],
-    };
+    let figs = figs?;
+    let (unavailable, sim) = (&figs.unavailable, &figs.apparatus);
+    let rendered: Vec<RenderedFigure> = figs.figures.iter().map(render).collect::<Result<_>>()?;
+    let (tuning_paragraphs, tuned) = tuning(opts);
     let mut sections = vec![
         Section {
             title: "Models".into(),
             cites: "§3.1 (eq. (1)–(3), Figs. 19–20) and §3.2 (eq. (4), Fig. 22)".into(),
-            paragraphs: vec![
-                format!("G(s) = {} (eq. (3)); R(s) = {} (eq. (4)).", r.plant, r.rate_sensor),
-                "The plant is type 1 with relative degree 3, built from an exponential and an integral component (eq. (2)) and two more poles; the sensor is a second-order band-pass. Loop signals are volts at the adder (22 mV/N).".into(),
-            ],
+            paragraphs: {
+                let mut p = models_paragraphs(opts, &r);
+                p.extend(missing(unavailable, &["fig19", "fig20", "fig22"]));
+                p
+            },
             tables: vec![],
             figures: take(&rendered, &["fig19", "fig20", "fig22"]),
         },
         Section {
             title: "Theoretical results, claim by claim".into(),
             cites: "§3.1, §4.1 and the abstract".into(),
-            paragraphs: r.notes.clone(),
+            paragraphs: {
+                let mut p = r.notes.clone();
+                p.extend(missing(unavailable, &["fig24", "fig25", "fig26", "bode"]));
+                p
+            },
             tables: {
                 let mut t = vec![claims_table(
                     "Every quantitative claim beside the printed model (rise 10–90 %, settling 2 %, python-control definitions)",
@@ -172,20 +270,19 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
         Section {
             title: "Tuning".into(),
             cites: "Chapter I's design problem and §4.1 Test 2".into(),
-            paragraphs: vec![format!(
-                "The fastest zero-overshoot step the printed model allows is {:.1} ms at K = {:.0}, ℓ = {:.1}; without rate feedback {:.1} ms (ratio {:.2}). Under dy/dt ≥ 0 the ratio is {:.1}: the thesis's order of magnitude.",
-                best.best.rise_time * 1e3,
-                best.best.gain,
-                best.best.rate_gain,
-                best_p.best.rise_time * 1e3,
-                best_p.best.rise_time / best.best.rise_time,
-                best_mp.best.rise_time / best_m.best.rise_time
-            )],
+            paragraphs: {
+                let mut p = tuning_paragraphs;
+                p.extend(missing(
+                    unavailable,
+                    &["sweep", "robust_rise", "robust_overshoot"],
+                ));
+                p
+            },
             tables: vec![tuned],
             figures: take(&rendered, &["sweep", "robust_rise", "robust_overshoot"]),
         },
     ];
-    if let Some(d) = &sim {
+    if let Some(d) = sim {
         sections.push(Section {
             title: "Experiments on the simulated apparatus".into(),
             cites: "§3.1 (Figs. 16–18), §3.2 (Fig. 21) and §4.2 (Figs. 27–29)".into(),

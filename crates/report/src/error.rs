@@ -20,6 +20,9 @@ pub enum Error {
         /// Why.
         source: piezogrip_plot::Error,
     },
+    /// A figure cannot be computed for these models.
+    #[error("not available for this model: {0}")]
+    NotAvailable(String),
     /// Another part failed (the simulator, the identifier).
     #[error("{0}")]
     Other(String),

@@ -4,7 +4,9 @@
 //! and IV computed from the printed models here ([`linear`]) — plus the tuner's maps, each as a
 //! [`NamedFigure`] named after the thesis's figure number and ready for `piezogrip-plot`.
 //! [`html::report`] assembles the `reproduce` table, the figures (inline SVG) and a short text per
-//! section into one self-contained HTML file. Rendering and file writing are the caller's.
+//! section into one self-contained HTML file. Rendering and file writing are the caller's. A
+//! figure that cannot be computed for the models given (see [`figure_set`]) is reported as not
+//! available, with the reason, while the others are produced.
 #![forbid(unsafe_code)]
 
 pub mod apparatus;
@@ -72,63 +74,155 @@ impl Default for FigureOptions {
     }
 }
 
-/// Every figure, in the thesis's order; `progress` is called after each with (done, total).
+/// A figure that could not be computed for the models given, and why (e.g. eq. (2)'s
+/// decomposition for a plant without an integrator).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Unavailable {
+    /// The figure's file stem, as [`NamedFigure::name`].
+    pub name: String,
+    /// The thesis section it belongs to.
+    pub section: &'static str,
+    /// Why it is not available.
+    pub reason: String,
+}
+
+impl std::fmt::Display for Unavailable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} ({}): not available: {}",
+            self.name, self.section, self.reason
+        )
+    }
+}
+
+/// Every figure that could be computed, the ones that could not with their reasons, and, with
+/// an apparatus, the simulator's tables behind its figures.
+pub struct FigureSet {
+    /// The figures, in the thesis's order.
+    pub figures: Vec<NamedFigure>,
+    /// The figures that cannot be computed for these models, in the same order.
+    pub unavailable: Vec<Unavailable>,
+    /// The simulator's tables, when an apparatus was given and its figures were computed.
+    pub apparatus: Option<apparatus::ApparatusData>,
+}
+
+/// Every figure that can be computed, in the thesis's order; `progress` is called after each
+/// job with (done, total). Figures that cannot be computed for these models are left out: see
+/// [`figure_set`] for them and their reasons.
 pub fn figures(
     opts: &FigureOptions,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<NamedFigure>> {
-    Ok(all(opts, progress)?.0)
+    Ok(figure_set(opts, progress)?.figures)
 }
 
-/// The figures and, with an apparatus, the simulator's tables behind them.
+/// The figures and, with an apparatus, the simulator's tables behind them (the figures that
+/// cannot be computed left out, as [`figures`]).
 pub fn all(
     opts: &FigureOptions,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<(Vec<NamedFigure>, Option<apparatus::ApparatusData>)> {
+    let set = figure_set(opts, progress)?;
+    Ok((set.figures, set.apparatus))
+}
+
+/// Every figure, each computed on its own: one that cannot be computed for these models (a
+/// plant without the integrator eq. (2) needs, a loop the tuner finds no feasible gains for)
+/// comes back in [`FigureSet::unavailable`] with the reason while the others are produced.
+pub fn figure_set(
+    opts: &FigureOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<FigureSet> {
     type Job<'a> = Box<dyn Fn() -> Result<Vec<NamedFigure>> + Sync + 'a>;
     let (g, r) = (&opts.plant, &opts.rate_sensor);
-    let jobs: Vec<Job<'_>> = vec![
-        Box::new(|| linear::open_loop(g)),
-        Box::new(|| Ok(vec![linear::sensor(r)?])),
-        Box::new(|| linear::tests(g, r)),
-        Box::new(|| Ok(vec![linear::root_loci(g, r)?])),
-        Box::new(|| Ok(vec![linear::bode_figure(g, r)?])),
-        Box::new(|| Ok(vec![linear::sweep_map(g, r, opts.sweep_points)?])),
-        Box::new(|| linear::robust_figures(g, r, opts.robust_samples)),
-    ];
     let sim_data = std::sync::Mutex::new(None);
-    let jobs: Vec<Job<'_>> = match &opts.apparatus {
-        None => jobs,
-        Some(app) => {
-            let mut jobs = jobs;
-            jobs.push(Box::new(|| {
+    // (figures it makes, their section, the job)
+    let mut jobs: Vec<(&[&str], &'static str, Job<'_>)> = vec![
+        (&["fig19"], "§3.1", Box::new(|| Ok(vec![linear::fig19(g)?]))),
+        (&["fig20"], "§3.1", Box::new(|| Ok(vec![linear::fig20(g)?]))),
+        (
+            &["fig22"],
+            "§3.2",
+            Box::new(|| Ok(vec![linear::sensor(r)?])),
+        ),
+        (
+            &["fig24"],
+            "§4.1 Test 1",
+            Box::new(|| Ok(vec![linear::fig24(g, r)?])),
+        ),
+        (
+            &["fig25"],
+            "§4.1 Test 2",
+            Box::new(|| Ok(vec![linear::fig25(g, r)?])),
+        ),
+        (
+            &["fig26"],
+            "§4.1, Fig. 26",
+            Box::new(|| Ok(vec![linear::root_loci(g, r)?])),
+        ),
+        (
+            &["bode"],
+            "§4.1",
+            Box::new(|| Ok(vec![linear::bode_figure(g, r)?])),
+        ),
+        (
+            &["sweep"],
+            "§4.1 Test 2",
+            Box::new(|| Ok(vec![linear::sweep_map(g, r, opts.sweep_points)?])),
+        ),
+        (
+            &["robust_rise", "robust_overshoot"],
+            "§5.1",
+            Box::new(|| linear::robust_figures(g, r, opts.robust_samples)),
+        ),
+    ];
+    if let Some(app) = &opts.apparatus {
+        jobs.push((
+            &["apparatus"],
+            "§3.1, §3.2, §4.2",
+            Box::new(|| {
                 let data = apparatus::data(app)?;
                 let figs = apparatus::figures(app, &data)?;
                 *sim_data.lock().map_err(|_| Error::Other("lock".into()))? = Some(data);
                 Ok(figs)
-            }));
-            jobs
-        }
-    };
+            }),
+        ));
+    }
     let total = jobs.len();
     let done = std::sync::atomic::AtomicUsize::new(0);
     use rayon::prelude::*;
     let parts: Vec<Result<Vec<NamedFigure>>> = jobs
         .par_iter()
-        .map(|job| {
+        .map(|(_, _, job)| {
             let r = job();
             let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(d, total);
             r
         })
         .collect();
-    let mut out = Vec::new();
-    for p in parts {
-        out.extend(p?);
+    let mut figures = Vec::new();
+    let mut unavailable = Vec::new();
+    for ((names, section, _), part) in jobs.iter().zip(parts) {
+        match part {
+            Ok(figs) => figures.extend(figs),
+            // The simulated apparatus does not depend on the models given: its failure is the
+            // command's.
+            Err(e) if names == &["apparatus"] => return Err(e),
+            Err(e) => unavailable.extend(names.iter().map(|n| Unavailable {
+                name: n.to_string(),
+                section,
+                reason: e.to_string(),
+            })),
+        }
     }
     drop(jobs);
-    let data = sim_data
+    let apparatus = sim_data
         .into_inner()
         .map_err(|_| Error::Other("lock".into()))?;
-    Ok((out, data))
+    Ok(FigureSet {
+        figures,
+        unavailable,
+        apparatus,
+    })
 }
