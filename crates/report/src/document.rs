@@ -234,8 +234,22 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
     );
     let r = r?;
     let figs = figs?;
-    let (unavailable, sim) = (&figs.unavailable, &figs.apparatus);
-    let rendered: Vec<RenderedFigure> = figs.figures.iter().map(render).collect::<Result<_>>()?;
+    let sim = &figs.apparatus;
+    // A figure that cannot be drawn (no finite data for this model) is not available, as one
+    // that cannot be computed.
+    let mut unavailable = figs.unavailable.clone();
+    let mut rendered: Vec<RenderedFigure> = Vec::new();
+    for f in &figs.figures {
+        match render(f) {
+            Ok(r) => rendered.push(r),
+            Err(e) => unavailable.push(Unavailable {
+                name: f.name.clone(),
+                section: f.section,
+                reason: e.to_string(),
+            }),
+        }
+    }
+    let unavailable = &unavailable;
     let (tuning_paragraphs, tuned) = tuning(opts);
     let mut sections = vec![
         Section {

@@ -330,9 +330,8 @@ pub fn fig25(plant: &TransferFunction, rate: &TransferFunction) -> Result<NamedF
             ..Problem::thesis()
         }
         .proportional_only(),
-    )?;
-    let k_best = (best.best.gain * 10.0).round() / 10.0;
-    let fig25 = LinePlot::new("Fig. 25 — Theoretical speed enhancement", "Time (s)")
+    );
+    let mut fig25 = LinePlot::new("Fig. 25 — Theoretical speed enhancement", "Time (s)")
         .panel(closed_loop_panel(
             &fig1_loop(plant, rate, k, 0.0),
             1.5,
@@ -342,18 +341,25 @@ pub fn fig25(plant: &TransferFunction, rate: &TransferFunction) -> Result<NamedF
             &fig1_loop(plant, rate, k, l),
             1.5,
             "b) damped response using rate feedback",
-        )?)
-        .panel(closed_loop_panel(
-            &fig1_loop(plant, rate, k_best, 0.0),
-            1.5,
-            "c) fastest monotonic response without rate feedback",
         )?);
+    let best_text = match best {
+        Ok(best) => {
+            let k_best = (best.best.gain * 10.0).round() / 10.0;
+            fig25 = fig25.panel(closed_loop_panel(
+                &fig1_loop(plant, rate, k_best, 0.0),
+                1.5,
+                "c) fastest monotonic response without rate feedback",
+            )?);
+            format!("the fastest response with dy/dt ≥ 0 and ℓ = 0 (K = {k_best}, from the tuner)")
+        }
+        Err(e) => {
+            format!("no fastest response with dy/dt ≥ 0 and ℓ = 0 (panel c not available: {e})")
+        }
+    };
     Ok(NamedFigure::new(
         "fig25",
         "§4.1 Test 2",
-        &format!(
-            "K = {k} without and with ℓ = {l}, and the fastest response with dy/dt ≥ 0 and ℓ = 0 (K = {k_best}, from the tuner)."
-        ),
+        &format!("K = {k} without and with ℓ = {l}, and {best_text}."),
         fig25.into(),
     ))
 }
