@@ -21,7 +21,7 @@ pub enum Error {
         source: piezogrip_plot::Error,
     },
     /// A figure cannot be computed for these models.
-    #[error("not available for this model: {0}")]
+    #[error("{0}")]
     NotAvailable(String),
     /// Another part failed (the simulator, the identifier).
     #[error("{0}")]

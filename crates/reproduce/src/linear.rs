@@ -1508,10 +1508,42 @@ fn notes(
             Some(_) => "no better damped than",
             None => "not comparable with",
         };
+        // The qualitative results, each from its row: no overshoot at Test 1's gains, a larger
+        // ζ with rate feedback, and a damping less sensitive to K.
+        let flag = |id: &str| {
+            claims
+                .iter()
+                .find(|c| c.id == id)
+                .is_some_and(|c| c.model == Value::flag(true))
+        };
+        let number = |id: &str| {
+            claims
+                .iter()
+                .find(|c| c.id == id)
+                .and_then(|c| c.model.as_number())
+        };
+        let removes = flag("test1.pd.no_overshoot");
+        let damps = matches!(
+            (number("zeta.pd.300"), number("zeta.p.300")),
+            (Some(d), Some(p)) if d > p
+        );
+        let desensitises = number("zeta.sensitivity_ratio").is_some_and(|r| r > 1.0);
+        let qualitative = if removes && damps && desensitises {
+            "The qualitative results hold — rate feedback removes overshoot, damps the loop, and makes its damping far less sensitive to K — \
+             but"
+                .to_string()
+        } else {
+            let does = |b: bool| if b { "does" } else { "does not" };
+            format!(
+                "Of the qualitative results, rate feedback {} remove the overshoot at Test 1's gains, {} damp the loop and {} make its damping less sensitive to K; and",
+                does(removes),
+                does(damps),
+                does(desensitises)
+            )
+        };
         notes.push(format!(
             "{} has a critical gain of {:.1}, not the {CRITICAL_GAIN} that §3.1 says was used to place its last pole. \
-             The qualitative results hold — rate feedback removes overshoot, damps the loop, and makes its damping far less sensitive to K — \
-             but {} is {damping} the thesis's figures at the same K.",
+             {qualitative} {} is {damping} the thesis's figures at the same K.",
             if printed { "The printed G(s) of eq. (3)".to_string() } else { format!("G(s) = {}", s.plant) },
             s.kc,
             if printed { "the printed model" } else { "this model" },
