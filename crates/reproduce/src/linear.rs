@@ -878,11 +878,6 @@ fn damping_claims(s: &Setup<'_>) -> Vec<Claim> {
     );
     let change_p = zp3.zip(zp5).map(|(a, b)| mean_relative_change(a, b));
     let change_pd = zd3.zip(zd5).map(|(a, b)| mean_relative_change(a, b));
-    let num_or = |v: Option<f64>, unit| {
-        v.map_or(Value::undefined("no complex pair"), |x| {
-            Value::number(x, unit)
-        })
-    };
     // The thesis's own ζ under the two readings of "change".
     let (tp, tpd) = (
         (linear::ZETA_P_TEST1, linear::ZETA_P_TEST2),
@@ -1002,11 +997,6 @@ fn architecture_claim(s: &Setup<'_>) -> Claim {
 
 /// The abstract's two percentages.
 fn abstract_claims(s: &Setup<'_>, speedup: &Value) -> Vec<Claim> {
-    let num_or = |v: Option<f64>, unit| {
-        v.map_or(Value::undefined("no complex pair"), |x| {
-            Value::number(x, unit)
-        })
-    };
     let improvement = speedup.as_number().map(|r| 100.0 * (r - 1.0));
     let gain_pct = |slow: f64, fast: f64| 100.0 * (slow / fast - 1.0);
     let t2_reduction = match s.t2p.info(&s.std) {
@@ -1080,6 +1070,14 @@ fn last_pole_note(last_pole: &[LastPole]) -> Option<String> {
             String::new()
         }
     ))
+}
+
+/// A number, or undefined because a dominant complex pair is missing (the reason the ζ-based
+/// claims and the abstract's ratio share).
+fn num_or(v: Option<f64>, unit: &'static str) -> Value {
+    v.map_or(Value::undefined("no complex pair"), |x| {
+        Value::number(x, unit)
+    })
 }
 
 /// `"the printed G"` → `"The printed G"`.
