@@ -52,7 +52,7 @@ pub use rlocus::{
 pub use routh::{RouthEvent, RouthTable, StabilityRange, routh, stability_range};
 pub use ss::{DiscreteStateSpace, Discretization, StateSpace};
 pub use stepinfo::{
-    StepInfo, StepInfoOptions, Trace, check_settles, step_info, step_info_from_samples,
-    step_info_on,
+    RecordStep, StepInfo, StepInfoOptions, Tail, Trace, check_settles, step_info,
+    step_info_from_samples, step_info_on,
 };
 pub use tf::{Sign, TransferFunction};

@@ -1,14 +1,22 @@
 //! Step-response metrics with python-control's definitions, independent of the time grid.
 //!
 //! The definitions are those of python-control's `step_info` (and MATLAB's `stepinfo`):
-//! - **rise time**: from the first time `y` reaches `rise_limits.0 · y∞` to the first time it
-//!   reaches `rise_limits.1 · y∞` (default 10 % → 90 %);
-//! - **settling time**: the last time `|y − y∞|` equals `settling_band · |y∞|` (default 2 %),
-//!   measured from `t = 0`;
+//! - **initial value** `y₀` ([`StepInfoOptions::initial`], MATLAB's `yinit`): the value before
+//!   the step, 0 by default (python-control's only case);
+//! - **rise time**: from the first time `y` reaches `y₀ + rise_limits.0 · (y∞ − y₀)` to the first
+//!   time it reaches `y₀ + rise_limits.1 · (y∞ − y₀)` (default 10 % → 90 %);
+//! - **settling time**: the last time `|y − y∞|` equals `settling_band · |y∞|` (default 2 %; the
+//!   band is a fraction of `|y∞|` whatever `y₀`, as python-control's), measured from the first
+//!   sample's instant (`t = 0` for a response);
 //! - **settling min / max**: the extremes of `y` from the end of the rise on, together with `y∞`;
-//! - **overshoot / undershoot**: the excess of the extreme beyond `y∞` (or below zero) in percent
-//!   of `|y∞|`; **peak** / **peak time**: the largest `|y|` and when it occurs;
+//! - **overshoot / undershoot**: the excess of the extreme beyond `y∞` (or back beyond `y₀`) in
+//!   percent of `|y∞ − y₀|`; **peak** / **peak time**: the largest `|y|` and when it occurs;
 //! - **steady-state value** `y∞`: the DC gain for a system, given for measured data.
+//!
+//! A sampled record whose final value is not known in advance (a simulation, a measurement) is
+//! read by [`Trace::record_step_info`]: `y∞` is the mean of its last part, and the record has
+//! settled only when every sample of that part lies in the band; otherwise the answer is the
+//! [`Tail`] — level, peak-to-peak amplitude and frequency of what it is still doing.
 //!
 //! python-control takes every instant at a sample, so its numbers move with the grid step.
 //! Here crossings are interpolated between samples, and when an exact evaluator of `y(t)` is at
@@ -54,6 +62,9 @@ pub struct StepInfoOptions {
     pub rise_limits: (f64, f64),
     /// Half-width of the settling band as a fraction of `|y∞|`, in (0, 1).
     pub settling_band: f64,
+    /// The value before the step (MATLAB's `yinit`), in the output's unit; 0 for a response
+    /// from rest.
+    pub initial: f64,
 }
 
 impl Default for StepInfoOptions {
@@ -61,6 +72,7 @@ impl Default for StepInfoOptions {
         Self {
             rise_limits: (0.1, 0.9),
             settling_band: 0.02,
+            initial: 0.0,
         }
     }
 }
@@ -72,6 +84,7 @@ impl StepInfoOptions {
         finite(lo, "rise_limits.0")?;
         finite(hi, "rise_limits.1")?;
         finite(self.settling_band, "settling_band")?;
+        finite(self.initial, "initial")?;
         if !(0.0..1.0).contains(&lo) {
             return Err(Error::OutOfRange {
                 name: "rise_limits.0",
@@ -105,11 +118,36 @@ pub struct Trace<'a> {
     exact: Option<&'a StepModel>,
 }
 
-/// Sample instants: given, or `k·dt` on a uniform grid (no allocation, no validation pass).
+/// Sample instants: given, or `t0 + k·dt` on a uniform grid (no allocation, no validation
+/// pass).
 #[derive(Clone, Copy)]
 enum Times<'a> {
     Given(&'a [f64]),
-    Uniform(f64),
+    Uniform { t0: f64, dt: f64 },
+}
+
+/// The last part of a sampled record: its level and what it is still doing.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Tail {
+    /// Start of the part, s.
+    pub from: f64,
+    /// End of the part (the record's last instant), s.
+    pub to: f64,
+    /// Mean value over the part (trapezoid-free sample mean), in the output's unit.
+    pub mean: f64,
+    /// Smallest value (interpolated extremum), in the output's unit.
+    pub min: f64,
+    /// Largest value (interpolated extremum), in the output's unit.
+    pub max: f64,
+    /// `max − min`, in the output's unit.
+    pub peak_to_peak: f64,
+    /// Frequency of the oscillation, Hz: upward crossings of the mid-level `(max + min)/2`
+    /// (each counted only after the record has been below `mid − 25 % of the peak-to-peak`), as
+    /// (crossings − 1)/(time from the first to the last). `None` with fewer than two crossings.
+    pub frequency: Option<f64>,
+    /// Peak-to-peak amplitude of the part's second half over that of its first half: about 1
+    /// for a limit cycle, above 1 for a growing oscillation.
+    pub growth: f64,
 }
 
 impl<'a> Trace<'a> {
@@ -166,9 +204,40 @@ impl<'a> Trace<'a> {
             return Err(Error::NonFinite("response sample"));
         }
         Ok(Self {
-            time: Times::Uniform(grid.dt()),
+            time: Times::Uniform {
+                t0: 0.0,
+                dt: grid.dt(),
+            },
             y,
             exact: Some(model),
+        })
+    }
+
+    /// Samples `y[k]` at `t0 + k·dt` (values finite, at least 3, `dt > 0`).
+    pub fn uniform(t0: f64, dt: f64, y: &'a [f64]) -> Result<Self> {
+        finite(t0, "t0")?;
+        finite(dt, "dt")?;
+        if dt <= 0.0 {
+            return Err(Error::OutOfRange {
+                name: "dt",
+                value: dt,
+                expected: "> 0 s",
+            });
+        }
+        if y.len() < 3 {
+            return Err(Error::TooFewPoints {
+                what: "step metrics",
+                needed: 3,
+                got: y.len(),
+            });
+        }
+        if y.iter().any(|v| !v.is_finite()) {
+            return Err(Error::NonFinite("response sample"));
+        }
+        Ok(Self {
+            time: Times::Uniform { t0, dt },
+            y,
+            exact: None,
         })
     }
 
@@ -176,8 +245,18 @@ impl<'a> Trace<'a> {
     fn t(&self, k: usize) -> f64 {
         match self.time {
             Times::Given(t) => t[k],
-            Times::Uniform(dt) => k as f64 * dt,
+            Times::Uniform { t0, dt } => t0 + k as f64 * dt,
         }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.y.len()
+    }
+
+    /// Whether there are no samples (never, for a constructed trace).
+    pub fn is_empty(&self) -> bool {
+        self.y.is_empty()
     }
 
     /// A trace whose samples come from `model`, which refines every crossing and extremum.
@@ -294,6 +373,33 @@ impl<'a> Trace<'a> {
         }
     }
 
+    /// The rise between the fractions `limits` of the way from `y0` to `y_final`:
+    /// `(t_lo, t_hi, i_hi)`, the two crossing instants and the first sample at or beyond the
+    /// upper level; `None` when a level is never reached (or `y_final = y0`).
+    pub fn rise(&self, y0: f64, y_final: f64, limits: (f64, f64)) -> Option<(f64, f64, usize)> {
+        let d = y_final - y0;
+        if d == 0.0 || !d.is_finite() {
+            return None;
+        }
+        let sgn = d.signum();
+        let (lo, hi) = limits;
+        let t_lo = self.first_reach(y0 + lo * d, sgn)?;
+        let level = y0 + hi * d;
+        let i_hi = self.y.iter().position(|&v| sgn * (v - level) >= 0.0)?;
+        let t_hi = if i_hi == 0 {
+            self.t(0)
+        } else {
+            self.crossing(i_hi - 1, i_hi, level)
+        };
+        Some((t_lo, t_hi, i_hi))
+    }
+
+    /// Rise time between the fractions `limits` of the way from `y0` to `y_final`, s; `None`
+    /// when a level is never reached.
+    pub fn rise_time(&self, y0: f64, y_final: f64, limits: (f64, f64)) -> Option<f64> {
+        self.rise(y0, y_final, limits).map(|(a, b, _)| b - a)
+    }
+
     /// Step metrics against the final value `y_final`.
     pub fn step_info(&self, y_final: f64, opts: &StepInfoOptions) -> Result<StepInfo> {
         opts.validate()?;
@@ -303,23 +409,17 @@ impl<'a> Trace<'a> {
         if y_final == 0.0 {
             return Err(Error::NoSteadyState("the final value is zero"));
         }
-        let sgn = y_final.signum();
+        let y0 = opts.initial;
+        if y_final == y0 {
+            return Err(Error::NoSteadyState("the final value is the initial value"));
+        }
+        let step = y_final - y0;
+        let sgn = step.signum();
         let n = self.y.len();
         let t_end = self.t(n - 1);
-        let (lo, hi) = opts.rise_limits;
-        let t_lo = self
-            .first_reach(lo * y_final, sgn)
+        let (t_lo, t_hi, i_hi) = self
+            .rise(y0, y_final, opts.rise_limits)
             .ok_or(Error::NotSettled { t_end })?;
-        let i_hi = self
-            .y
-            .iter()
-            .position(|&v| sgn * (v - hi * y_final) >= 0.0)
-            .ok_or(Error::NotSettled { t_end })?;
-        let t_hi = if i_hi == 0 {
-            self.t(0)
-        } else {
-            self.crossing(i_hi - 1, i_hi, hi * y_final)
-        };
 
         let band = opts.settling_band * y_final.abs();
         let outside = self.y.iter().rposition(|&v| (v - y_final).abs() >= band);
@@ -330,11 +430,11 @@ impl<'a> Trace<'a> {
                 let side = (self.y[k] - y_final).signum();
                 self.crossing(k, k + 1, y_final + side * band)
             }
-        };
+        } - self.t(0);
 
         // After the rise: the extremes of the samples from i_hi on, and the value at t_hi.
         let (amax, amin) = self.arg_extremes(i_hi);
-        let at_hi = hi * y_final;
+        let at_hi = y0 + opts.rise_limits.1 * step;
         let after_max = self.refined(amax, 1.0).1.max(at_hi);
         let after_min = self.refined(amin, -1.0).1.min(at_hi);
         let settling_max = after_max.max(y_final);
@@ -358,13 +458,13 @@ impl<'a> Trace<'a> {
         } else {
             (y_min, y_max)
         };
-        let overshoot = if sgn * y_os > y_final.abs() {
-            100.0 * (sgn * y_os - y_final.abs()) / y_final.abs()
+        let overshoot = if sgn * (y_os - y_final) > 0.0 {
+            100.0 * (sgn * (y_os - y_final)) / step.abs()
         } else {
             0.0
         };
-        let undershoot = if sgn * y_us < 0.0 {
-            100.0 * (sgn * y_us).abs() / y_final.abs()
+        let undershoot = if sgn * (y_us - y0) < 0.0 {
+            100.0 * (sgn * (y_us - y0)).abs() / step.abs()
         } else {
             0.0
         };
@@ -384,6 +484,149 @@ impl<'a> Trace<'a> {
             peak,
             peak_time,
             steady_state_value: y_final,
+        })
+    }
+}
+
+/// What a record's step metrics are: settled (python-control's metrics) or still moving.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum RecordStep {
+    /// Every sample of the final part lies in the band around its mean.
+    Settled {
+        /// The metrics against that mean.
+        info: StepInfo,
+        /// The last part of the record.
+        tail: Tail,
+    },
+    /// Some sample of the final part lies outside the band: no final value, no settling time.
+    NotSettled {
+        /// Mean of the final part, in the output's unit (a level, not a final value).
+        mean: f64,
+        /// The last part of the record: its oscillation.
+        tail: Tail,
+    },
+}
+
+impl Trace<'_> {
+    /// The last `fraction` (in (0, 1]) of the record, at least 3 samples: see [`Tail`].
+    pub fn tail(&self, fraction: f64) -> Tail {
+        let n = self.y.len();
+        let m = ((n as f64 * fraction) as usize).clamp(3.min(n), n);
+        self.tail_from(n - m)
+    }
+
+    fn tail_from(&self, from: usize) -> Tail {
+        let n = self.y.len();
+        let ys = &self.y[from..];
+        let mean = ys.iter().sum::<f64>() / ys.len() as f64;
+        let (imax, imin) = self.arg_extremes(from);
+        let max = self.refined(imax, 1.0).1.max(self.y[imax]);
+        let min = self.refined(imin, -1.0).1.min(self.y[imin]);
+        let pp = max - min;
+        let (mid, h) = (0.5 * (max + min), 0.25 * pp);
+        let (mut armed, mut count) = (false, 0usize);
+        let (mut first, mut last) = (0.0, 0.0);
+        for k in from..n {
+            let v = self.y[k];
+            if v < mid - h {
+                armed = true;
+            } else if armed && v >= mid {
+                // y[k − 1] < mid: below mid − h, or armed and not yet at mid.
+                let tc = self.crossing(k - 1, k, mid);
+                if count == 0 {
+                    first = tc;
+                }
+                last = tc;
+                count += 1;
+                armed = false;
+            }
+        }
+        let frequency = (count >= 2 && last > first).then(|| (count - 1) as f64 / (last - first));
+        let half = from + (n - from) / 2;
+        let spread = |a: usize, b: usize| {
+            let (lo, hi) = self.y[a..b]
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                    (l.min(v), h.max(v))
+                });
+            hi - lo
+        };
+        let (p1, p2) = (spread(from, half.max(from + 1)), spread(half, n));
+        Tail {
+            from: self.t(from),
+            to: self.t(n - 1),
+            mean,
+            min,
+            max,
+            peak_to_peak: pp,
+            frequency,
+            growth: if p1 > 0.0 {
+                p2 / p1
+            } else if p2 > 0.0 {
+                f64::MAX
+            } else {
+                1.0
+            },
+        }
+    }
+
+    /// Step metrics of a record whose final value is not known beforehand: `y∞` is the mean
+    /// of its last `final_fraction` (in (0, 1]; at least one sample), and the record has settled
+    /// when every sample of that part lies strictly inside the band `± settling_band · |y∞|`.
+    /// python-control asks that only of the last sample, so that a limit cycle which happens
+    /// to end near its mean reads as settled; here it reads as
+    /// [`RecordStep::NotSettled`], with the [`Tail`] over the last `tail_fraction` (in (0, 1]).
+    pub fn record_step_info(
+        &self,
+        opts: &StepInfoOptions,
+        final_fraction: f64,
+        tail_fraction: f64,
+    ) -> Result<RecordStep> {
+        for (v, name) in [
+            (final_fraction, "final_fraction"),
+            (tail_fraction, "tail_fraction"),
+        ] {
+            if !(v > 0.0 && v <= 1.0) {
+                return Err(Error::OutOfRange {
+                    name,
+                    value: v,
+                    expected: "in (0, 1]",
+                });
+            }
+        }
+        let n = self.y.len() as f64;
+        self.record_step_info_in(
+            opts,
+            (n * final_fraction) as usize,
+            (n * tail_fraction) as usize,
+        )
+    }
+
+    /// [`Trace::record_step_info`] with the final part and the tail given as sample counts
+    /// (each at least 1 and at most the record; the tail at least 3).
+    pub fn record_step_info_in(
+        &self,
+        opts: &StepInfoOptions,
+        final_samples: usize,
+        tail_samples: usize,
+    ) -> Result<RecordStep> {
+        opts.validate()?;
+        let n = self.y.len();
+        let m = final_samples.clamp(1, n);
+        let fin = &self.y[n - m..];
+        let y_final = fin.iter().sum::<f64>() / m as f64;
+        let band = opts.settling_band * y_final.abs();
+        let tail = self.tail_from(n - tail_samples.clamp(3, n));
+        if fin.iter().any(|&v| (v - y_final).abs() >= band) {
+            return Ok(RecordStep::NotSettled {
+                mean: y_final,
+                tail,
+            });
+        }
+        Ok(RecordStep::Settled {
+            info: self.step_info(y_final, opts)?,
+            tail,
         })
     }
 }
@@ -496,6 +739,113 @@ mod tests {
         assert!((info.settling_time - tau * 50.0_f64.ln()).abs() < 1e-12);
         assert_eq!(info.overshoot, 0.0);
         assert_eq!(info.undershoot, 0.0);
+    }
+
+    #[test]
+    fn initial_value_as_matlab_yinit() {
+        // y0 + (y∞ − y0)(1 − e^{−t/τ}) sampled from t0: the rise between fractions of the step
+        // is τ ln 9 whatever y0; the band (2 % of |y∞|) is left when
+        // |y∞ − y0|·e^{−t/τ} = 0.02·|y∞|, measured from t0.
+        let (tau, y0, yf, t0, dt) = (0.2, 0.45, 2.7, 0.1, 1e-4);
+        let y: Vec<f64> = (0..20_000)
+            .map(|k| y0 + (yf - y0) * (1.0 - (-(k as f64 * dt) / tau).exp()))
+            .collect();
+        let opts = StepInfoOptions {
+            initial: y0,
+            ..StepInfoOptions::default()
+        };
+        let info = Trace::uniform(t0, dt, &y)
+            .unwrap()
+            .step_info(yf, &opts)
+            .unwrap();
+        assert!((info.rise_time - tau * 9f64.ln()).abs() < 1e-6, "{info:?}");
+        let want = tau * ((yf - y0) / (0.02 * yf)).ln();
+        assert!((info.settling_time - want).abs() < 1e-6, "{info:?}");
+        assert_eq!(info.overshoot, 0.0);
+        // Overshoot in % of the step (not of y∞): a peak 0.225 above y∞ is 10 % of 2.25.
+        let mut y2 = y.clone();
+        y2[5_000] = yf + 0.225;
+        let info = Trace::uniform(t0, dt, &y2)
+            .unwrap()
+            .step_info(yf, &opts)
+            .unwrap();
+        // (The peak is the vertex of the parabola through the spike and its neighbours, a
+        // hair above the sample.)
+        assert!((info.overshoot - 10.0).abs() < 1e-5, "{info:?}");
+    }
+
+    #[test]
+    fn record_of_a_growing_oscillation() {
+        // y = 1 + A e^{σt} sin(ωt) on [0, T], T a whole number of periods: not settled; over the
+        // last quarter the largest value is at the last maximum (ωt = π − atan(ω/σ) + 2πm), the
+        // smallest at the last minimum (one half-period later, −), the mid-level crossings one
+        // period apart, and the second half's swing e^{σT/8}-ish larger than the first's.
+        let (a, sigma, f) = (0.1, 0.3, 5.0);
+        let w = 2.0 * core::f64::consts::PI * f;
+        let (periods, dt) = (40.0, 1e-4);
+        let t_end = periods / f;
+        let n = (t_end / dt).round() as usize + 1;
+        let y: Vec<f64> = (0..n)
+            .map(|k| {
+                let t = k as f64 * dt;
+                1.0 + a * (sigma * t).exp() * (w * t).sin()
+            })
+            .collect();
+        let tr = Trace::uniform(0.0, dt, &y).unwrap();
+        let RecordStep::NotSettled { tail, mean } = tr
+            .record_step_info(&StepInfoOptions::default(), 0.05, 0.25)
+            .unwrap()
+        else {
+            panic!("a growing oscillation read as settled")
+        };
+        assert!((mean - 1.0).abs() < 0.05, "{mean}");
+        let phi = core::f64::consts::PI - (w / sigma).atan();
+        let t_max = (phi + 2.0 * core::f64::consts::PI * (periods - 1.0)) / w;
+        let t_min = t_max + core::f64::consts::PI / w;
+        let g = |t: f64| 1.0 + a * (sigma * t).exp() * (w * t).sin();
+        let want_pp = g(t_max) - g(t_min);
+        assert!(
+            (tail.peak_to_peak - want_pp).abs() < 1e-6 * want_pp,
+            "{} vs {want_pp}",
+            tail.peak_to_peak
+        );
+        let fr = tail.frequency.unwrap();
+        assert!((fr - f).abs() < 0.01 * f, "{fr}");
+        assert!(tail.growth > 1.05, "{tail:?}");
+        // The same sinusoid without growth is a limit cycle: 2A peak-to-peak, growth 1.
+        let y: Vec<f64> = (0..n)
+            .map(|k| 1.0 + a * (w * k as f64 * dt).sin())
+            .collect();
+        let tail = Trace::uniform(0.0, dt, &y).unwrap().tail(0.25);
+        assert!((tail.peak_to_peak - 2.0 * a).abs() < 1e-9, "{tail:?}");
+        assert!((tail.frequency.unwrap() - f).abs() < 1e-6 * f, "{tail:?}");
+        assert!((tail.growth - 1.0).abs() < 1e-6, "{tail:?}");
+    }
+
+    #[test]
+    fn record_that_settles_matches_step_info() {
+        // A first-order record: the final part's mean is y∞ to e^{−19}, so the metrics are
+        // python-control's against 1 (rise τ ln 9, settling τ ln 50).
+        let (tau, dt) = (0.5, 1e-4);
+        let y: Vec<f64> = (0..100_001)
+            .map(|k| 1.0 - (-(k as f64 * dt) / tau).exp())
+            .collect();
+        let RecordStep::Settled { info, .. } = Trace::uniform(0.0, dt, &y)
+            .unwrap()
+            .record_step_info(&StepInfoOptions::default(), 0.05, 0.25)
+            .unwrap()
+        else {
+            panic!("not settled")
+        };
+        assert!((info.rise_time - tau * 9f64.ln()).abs() < 1e-6);
+        assert!((info.settling_time - tau * 50f64.ln()).abs() < 1e-6);
+        assert!(Trace::uniform(0.0, 0.0, &y).is_err());
+        assert!(
+            Trace::uniform(0.0, dt, &y)
+                .unwrap()
+                .record_step_info(&StepInfoOptions::default(), 0.0, 0.25)
+                .is_err()
+        );
     }
 
     #[test]

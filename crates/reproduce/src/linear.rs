@@ -340,6 +340,7 @@ fn opts(rise: (f64, f64), band: f64) -> StepInfoOptions {
     StepInfoOptions {
         rise_limits: rise,
         settling_band: band,
+        ..StepInfoOptions::default()
     }
 }
 

@@ -1,16 +1,18 @@
 //! The fixed-step engine: plant at `dt`, controller called every step, trace recorded every
-//! `record_interval`, divergence caught at the step it happens.
+//! `record_interval`, divergence caught at the step it happens; the summary read from the force
+//! at every step ([`ForceRecord`]), whatever is recorded.
 //!
 //! Determinism: the plant's arithmetic is a fixed sequence of IEEE operations on its state, the
 //! controller's too, and the only randomness is the plant's ChaCha8 generator seeded by `seed`;
 //! nothing depends on wall time, threads or allocation addresses. The same apparatus, initial
 //! condition, reference, controller and seed give a bit-identical trace.
 //!
-//! Allocation: the trace is reserved up front for the whole run; the loop only pushes into it.
+//! Allocation: the trace and the force record are reserved up front for the whole run; the loop
+//! only pushes into them.
 
 use crate::controller::{Control, Controller};
 use crate::error::{Error, Result};
-use crate::summary::{IMPACT_THRESHOLD, Summary};
+use crate::summary::{ForceRecord, IMPACT_THRESHOLD, Summary};
 use crate::trace::Trace;
 use piezogrip_plant::{Apparatus, Drive, Initial, Plant, Reference};
 use serde::Serialize;
@@ -28,6 +30,9 @@ pub struct Run {
     pub summary: Summary,
     /// The recorded trace.
     pub trace: Trace,
+    /// The force at every integrator step (what the summary is read from). Not serialized.
+    #[serde(skip)]
+    pub record: ForceRecord,
 }
 
 /// What a run needs besides the apparatus.
@@ -66,6 +71,7 @@ pub fn simulate<C: Controller + ?Sized>(
     let steps = (spec.t_end / dt).round() as u64;
     let every = (apparatus.simulation.record_interval / dt).round().max(1.0) as u64;
     let mut trace = Trace::with_capacity((steps / every + 2) as usize);
+    let mut full = ForceRecord::with_capacity(dt, steps as usize);
     let full_scale = apparatus.power.full_scale;
     let readings = plant.readings();
     let mut touching = readings.force > IMPACT_THRESHOLD;
@@ -109,6 +115,7 @@ pub fn simulate<C: Controller + ?Sized>(
     let r0 = spec.reference.value(0.0);
     let c0 = controller.control(0.0, r0, &readings);
     record(&mut trace, &readings, r0, &c0);
+    full.force.push(readings.force);
     let mut control = c0;
     let mut until_record = every;
     for k in 0..steps {
@@ -125,6 +132,7 @@ pub fn simulate<C: Controller + ?Sized>(
             });
         }
         let readings = plant.last_readings();
+        full.force.push(readings.force);
         max_i = max_i.max(readings.motor_current.abs());
         if !touching && readings.force > IMPACT_THRESHOLD {
             touching = true;
@@ -145,12 +153,13 @@ pub fn simulate<C: Controller + ?Sized>(
     } else {
         None
     };
-    let summary = Summary::from_trace(&trace, spec.step_time, setpoint, impacts, losses, max_i);
+    let summary = Summary::from_record(&full, spec.step_time, setpoint, impacts, losses, max_i);
     Ok(Run {
         controller: controller.name(),
         step_time: spec.step_time,
         first_contact_time: first_contact,
         summary,
         trace,
+        record: full,
     })
 }

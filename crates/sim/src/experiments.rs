@@ -427,14 +427,8 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
             // The thesis does not define its rise time; give the other usual readings.
             let other = |lo: f64, hi: f64| {
                 let rise = |r: &crate::Run| {
-                    crate::summary::rise_between(
-                        &r.trace,
-                        r.step_time,
-                        f0,
-                        r.summary.final_force,
-                        lo,
-                        hi,
-                    )
+                    r.record
+                        .rise_between(r.step_time, r.summary.final_force, lo, hi)
                 };
                 match (rise(&pd1), rise(&p1)) {
                     (Some(a), Some(b)) => format!("{:.2}", a / b),
@@ -577,14 +571,18 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
     // band the verdict uses (python-control's default, as in the §4.1 table).
     let wider = |r: &crate::Run| {
         let c = r.first_contact_time.unwrap_or(0.0);
-        let at = |band: f64| match crate::summary::settling_time(
-            &r.trace,
+        let at = |band: f64| match r.record.step_metrics(
             r.step_time,
-            r.summary.final_force,
-            band,
+            r.summary.setpoint,
+            &StepInfoOptions {
+                settling_band: band,
+                ..StepInfoOptions::default()
+            },
         ) {
-            Some(s) => format!("{:.0} ms", (s - c) * 1e3),
-            None => "not settled".into(),
+            crate::summary::StepMetrics::Settled(info) => {
+                format!("{:.0} ms", (info.settling_time - c) * 1e3)
+            }
+            _ => "not settled".into(),
         };
         format!("5 % band: {}, 10 %: {}", at(0.05), at(0.10))
     };

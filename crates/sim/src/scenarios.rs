@@ -10,7 +10,7 @@
 use crate::controller::{AnalogPd, Controller, Firmware, OpenLoop};
 use crate::engine::{Run, RunSpec, simulate};
 use crate::error::{Error, Result};
-use crate::summary::Summary;
+use crate::summary::{ForceRecord, StepMetrics, Summary};
 use crate::trace::Trace;
 use piezogrip_firmware::units::Seconds;
 use piezogrip_firmware::{ControllerConfig, Law};
@@ -177,6 +177,19 @@ pub struct Outcome {
     /// [`Trace::write_csv`].
     #[serde(skip)]
     pub trace: Trace,
+    /// The force at every integrator step (for `dc-response`, the positive sweep). Not
+    /// serialized.
+    #[serde(skip)]
+    pub record: ForceRecord,
+}
+
+impl Outcome {
+    /// The step metrics of the run under `opts` (rise limits and settling band), at the
+    /// simulator's resolution: what the summary reports for the default options.
+    pub fn step_metrics(&self, opts: &piezogrip_lti::StepInfoOptions) -> StepMetrics {
+        self.record
+            .step_metrics(self.step_time, self.summary.setpoint, opts)
+    }
 }
 
 /// The staircase levels of the DC response, V (one direction).
@@ -387,8 +400,29 @@ pub fn open_loop_step(apparatus: &Apparatus, voltage: f64, t_end: f64, seed: u64
 
 /// The DC response in free air: staircases 0 → ±15 V, `dwell` per level.
 pub fn dc_response(apparatus: &Apparatus, dwell: f64, seed: u64) -> Result<(DcCurve, Trace)> {
+    dc_response_run(apparatus, dwell, seed).map(|(c, r)| (c, r.trace))
+}
+
+/// Shortest dwell per level, s: the last 40 % of each level, where the steady speed is read,
+/// must span two recorded rows.
+pub fn min_dwell(apparatus: &Apparatus) -> f64 {
+    let dt = apparatus.simulation.dt;
+    let every = (apparatus.simulation.record_interval / dt).round().max(1.0);
+    2.0 * every * dt / 0.4
+}
+
+/// [`dc_response`] with the positive sweep's whole run.
+fn dc_response_run(apparatus: &Apparatus, dwell: f64, seed: u64) -> Result<(DcCurve, Run)> {
+    let min = min_dwell(apparatus);
+    if !(dwell.is_finite() && dwell >= min) {
+        return Err(Error::InvalidOption {
+            parameter: "t_end (--t-end, the dwell per level)",
+            value: dwell,
+            allowed: format!("at least {min} s (5 rows of simulation.record_interval)"),
+        });
+    }
     let levels = dc_levels();
-    let sweeps: Vec<Result<(Vec<DcPoint>, Trace)>> = [1.0, -1.0]
+    let sweeps: Vec<Result<(Vec<DcPoint>, Run)>> = [1.0, -1.0]
         .par_iter()
         .map(|&sign| {
             let mut c = OpenLoop {
@@ -425,11 +459,11 @@ pub fn dc_response(apparatus: &Apparatus, dwell: f64, seed: u64) -> Result<(DcCu
                     }
                 })
                 .collect();
-            Ok((pts, run.trace))
+            Ok((pts, run))
         })
         .collect();
     let mut points = Vec::new();
-    let mut trace = Trace::default();
+    let mut positive = None;
     let mut starts = Vec::new();
     for (k, s) in sweeps.into_iter().enumerate() {
         let (pts, tr) = s?;
@@ -442,7 +476,7 @@ pub fn dc_response(apparatus: &Apparatus, dwell: f64, seed: u64) -> Result<(DcCu
         };
         starts.push(start);
         if k == 0 {
-            trace = tr;
+            positive = Some(tr);
         }
         points.extend(pts);
     }
@@ -453,7 +487,12 @@ pub fn dc_response(apparatus: &Apparatus, dwell: f64, seed: u64) -> Result<(DcCu
     });
     points.sort_by(|a, b| a.input.total_cmp(&b.input));
     let dead_zone = starts.iter().sum::<f64>() / starts.len() as f64;
-    Ok((DcCurve { points, dead_zone }, trace))
+    let run = positive.ok_or(Error::InvalidOption {
+        parameter: "dc-response sweeps",
+        value: 0.0,
+        allowed: "two".into(),
+    })?;
+    Ok((DcCurve { points, dead_zone }, run))
 }
 
 /// Runs a named scenario.
@@ -472,25 +511,8 @@ pub fn run_scenario(
     let power_stage = app.power.kind.name();
     let (run, curve) = match scenario {
         Scenario::DcResponse => {
-            let (curve, trace) = dc_response(&app, t_end, options.seed)?;
-            let summary = Summary::from_trace(
-                &trace,
-                0.0,
-                None,
-                0,
-                0,
-                trace.motor_current.iter().fold(0.0, |m, &i| m.max(i.abs())),
-            );
-            (
-                Run {
-                    controller: "open loop".into(),
-                    step_time: 0.0,
-                    first_contact_time: None,
-                    summary,
-                    trace,
-                },
-                Some(curve),
-            )
+            let (curve, run) = dc_response_run(&app, t_end, options.seed)?;
+            (run, Some(curve))
         }
         Scenario::OpenLoopStep => (
             open_loop_step(&app, options.voltage.unwrap_or(7.0), t_end, options.seed)?,
@@ -543,5 +565,6 @@ pub fn run_scenario(
         summary: run.summary,
         dc_curve: curve,
         trace: run.trace,
+        record: run.record,
     })
 }

@@ -1,8 +1,11 @@
 //! Tuning on the simulated apparatus: the same objectives and search, with each point evaluated
 //! by the nonlinear simulator (PWM, backlash, friction, self-locking, contact and impact).
 //!
-//! [`ApparatusEval`] runs one scenario of `piezogrip-sim` at the gains and turns its summary into
-//! [`Metrics`]: rise and settling time and overshoot of the force step, the integral of absolute
+//! [`ApparatusEval`] runs one scenario of `piezogrip-sim` at the gains and turns its force, at
+//! every integrator step, into [`Metrics`]: rise and settling time and overshoot of the force
+//! step (the simulator's step metrics under the problem's [`Problem::step_info`] rise limits and
+//! settling band; a run that has not settled, never touched the object or has no step fails with
+//! the reason), the integral of absolute
 //! error, "monotonic" by the simulator's criterion (§4.2 Test 2: the force never falls back by
 //! more than 1 % of the step), the largest drive voltage, and the peak force (the impact test's
 //! constraint). Margins are a property of the linear model and are refused here.
@@ -13,7 +16,9 @@ use crate::error::{Error, Result};
 use crate::eval::Metrics;
 use crate::problem::{Constraint, Problem};
 use crate::search::Evaluator;
+use piezogrip_lti::StepInfoOptions;
 use piezogrip_plant::Apparatus;
+use piezogrip_sim::summary::StepMetrics;
 use piezogrip_sim::{ControllerChoice, Scenario, ScenarioOptions, run_scenario};
 use piezogrip_thesis::LoopKind;
 use rand::{RngExt, SeedableRng};
@@ -51,6 +56,9 @@ pub struct ApparatusEval {
     pub t_end: f64,
     /// Noise seed (the same for every point: common random numbers).
     pub seed: u64,
+    /// Rise limits and settling band (the problem's; the initial value is the force at the
+    /// step).
+    pub step_info: StepInfoOptions,
 }
 
 impl ApparatusEval {
@@ -91,6 +99,7 @@ impl ApparatusEval {
             kind: problem.kind,
             t_end,
             seed,
+            step_info: problem.step_info,
         })
     }
 }
@@ -114,24 +123,33 @@ impl Evaluator for ApparatusEval {
         };
         let s = &out.summary;
         let tr = &out.trace;
-        let (Some(rise), Some(settle), Some(os), Some(sp)) =
-            (s.rise_time, s.settling_time, s.overshoot, s.setpoint)
-        else {
-            return Metrics::failed(
-                gain,
-                rate_gain,
-                true,
-                "the force never reached 90 % of the step or did not settle".into(),
-            );
+        let fail = |why: String| Metrics::failed(gain, rate_gain, true, why);
+        let info = match out.step_metrics(&self.step_info) {
+            StepMetrics::Settled(info) => info,
+            StepMetrics::NotSettled { tail, .. } => {
+                return fail(format!(
+                    "the force did not settle: {:.3} N peak-to-peak{} over the last {:.2} s",
+                    tail.peak_to_peak,
+                    tail.frequency
+                        .map_or(String::new(), |hz| format!(" at {hz:.2} Hz")),
+                    tail.to - tail.from
+                ));
+            }
+            StepMetrics::NoContact => return fail("the jaw never touched the object".into()),
+            StepMetrics::NotApplicable(why) => return fail(format!("no step metrics: {why}")),
         };
-        // ∫|F_sp − F| / |F_sp − F₀| dt after the step.
-        let f0 = tr.force.first().copied().unwrap_or(0.0);
+        let (rise, settle, os) = (info.rise_time, info.settling_time, info.overshoot);
+        let Some(sp) = s.setpoint else {
+            return fail("the scenario has no setpoint".into());
+        };
+        // ∫|F_sp − F| / |F_sp − F₀| dt after the step, at every integrator step.
+        let (f, dt) = (&out.record.force, out.record.dt);
+        let f0 = f.first().copied().unwrap_or(0.0);
         let span = (sp - f0).abs().max(1e-12);
         let mut iae = 0.0;
-        for w in tr.time.windows(2).zip(tr.force.windows(2)) {
-            let ((t0, t1), (a, b)) = ((w.0[0], w.0[1]), (w.1[0], w.1[1]));
-            if t0 >= out.step_time {
-                iae += 0.5 * ((sp - a).abs() + (sp - b).abs()) / span * (t1 - t0);
+        for (k, w) in f.windows(2).enumerate() {
+            if k as f64 * dt >= out.step_time {
+                iae += 0.5 * ((sp - w[0]).abs() + (sp - w[1]).abs()) / span * dt;
             }
         }
         let peak_effort = tr.control.iter().fold(0.0_f64, |m, u| m.max(u.abs()));

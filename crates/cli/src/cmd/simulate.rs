@@ -354,10 +354,40 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
                 "peak force        {}\n",
                 f(Some(s.peak_force), 1.0, "N")
             ));
-            t.push_str(&format!(
-                "final force       {}\n",
-                f(Some(s.final_force), 1.0, "N")
-            ));
+            let status = |s: &piezogrip_sim::Summary| -> Option<String> {
+                use piezogrip_sim::summary::Status;
+                match s.status {
+                    Status::Settled => None,
+                    Status::NoContact => Some("no contact (the force never exceeded 20 mN)".into()),
+                    Status::NotApplicable => Some("not applicable (no force step)".into()),
+                    Status::NotSettled => Some(match s.oscillation {
+                        Some(o) => {
+                            let kind = if o.growth > 1.1 {
+                                "growing oscillation"
+                            } else {
+                                "limit cycle"
+                            };
+                            let at = o
+                                .frequency
+                                .map_or(String::new(), |hz| format!(" at {hz:.1} Hz"));
+                            format!(
+                                "not settled ({kind} {:.2} N p-p{at}, mean {:.4} N, over the last {:.2} s)",
+                                o.peak_to_peak,
+                                o.mean,
+                                o.to - o.from
+                            )
+                        }
+                        None => "not settled".into(),
+                    }),
+                }
+            };
+            match status(s) {
+                None => t.push_str(&format!(
+                    "final force       {}\n",
+                    f(Some(s.final_force), 1.0, "N")
+                )),
+                Some(why) => t.push_str(&format!("final force       {why}\n")),
+            }
             t.push_str(&format!("overshoot         {}\n", f(s.overshoot, 1.0, "%")));
             t.push_str(&format!(
                 "rise time         {}\n",
