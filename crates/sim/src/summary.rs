@@ -182,6 +182,12 @@ impl ForceRecord {
     /// Rise time between the fractions `lo` and `hi` of the way from the force at `step_time`
     /// to `target` (N), s; `None` when a level is never reached.
     pub fn rise_between(&self, step_time: f64, target: f64, lo: f64, hi: f64) -> Option<f64> {
+        StepInfoOptions {
+            rise_limits: (lo, hi),
+            ..default_options()
+        }
+        .validate()
+        .ok()?;
         let (trace, initial) = self.after(step_time)?;
         trace.rise_time(initial, target, (lo, hi))
     }
@@ -326,6 +332,7 @@ mod tests {
             assert!((rise - want).abs() < 2e-3, "{lo}–{hi}: {rise} vs {want}");
         }
         assert_eq!(r.rise_between(0.0, 2.0, 0.1, 0.9), None);
+        assert_eq!(r.rise_between(0.0, 1.0, 0.9, 0.1), None);
     }
 
     #[test]
