@@ -349,6 +349,7 @@ fn opts(rise: (f64, f64), band: f64) -> StepInfoOptions {
     StepInfoOptions {
         rise_limits: rise,
         settling_band: band,
+        ..StepInfoOptions::default()
     }
 }
 
