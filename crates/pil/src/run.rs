@@ -217,6 +217,9 @@ pub fn run_sil(apparatus: &Apparatus, o: &PilOptions) -> Result<(Run, Vec<Transi
                 first_contact_time: g.contact_time,
                 summary: g.summary,
                 trace: g.trace,
+                // The grasp's summary comes from the sequencer's run; its per-step force record
+                // is not kept by `sil::grasp`.
+                record: Default::default(),
             };
             return Ok((run, g.transitions));
         }
@@ -240,6 +243,7 @@ pub fn run_sil(apparatus: &Apparatus, o: &PilOptions) -> Result<(Run, Vec<Transi
             first_contact_time: out.first_contact_time,
             summary: out.summary,
             trace: out.trace,
+            record: out.record,
         },
         Vec::new(),
     ))

@@ -200,7 +200,7 @@ pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
     rows.extend(open_loop_claims(&rig)?);
     let (closed, p1, pd1) = closed_loop_claims(&rig)?;
     rows.extend(closed);
-    rows.extend(test1_claims(&rig, &p1, &pd1)?);
+    rows.extend(test1_claims(&p1, &pd1)?);
     rows.extend(test2_claims(&rig)?);
     rows.extend(impact_claims(&rig)?);
     Ok(rows)
@@ -473,7 +473,7 @@ fn closed_loop_claims(rig: &Rig<'_>) -> Result<(Vec<Claim>, crate::Run, crate::R
 
 /// §4.2 Test 1, Fig. 27: overshoot suppression at Test 1's gains, from the runs `p1` (ℓ = 0)
 /// and `pd1` (Test 1's ℓ).
-fn test1_claims(rig: &Rig<'_>, p1: &crate::Run, pd1: &crate::Run) -> Result<Vec<Claim>> {
+fn test1_claims(p1: &crate::Run, pd1: &crate::Run) -> Result<Vec<Claim>> {
     let (k1, l1) = (TEST1.gain, TEST1.rate_gain);
     let opts = StepInfoOptions::default();
     let lin_p = step_info(
@@ -509,7 +509,6 @@ fn test1_claims(rig: &Rig<'_>, p1: &crate::Run, pd1: &crate::Run) -> Result<Vec<
         (Some(a), Some(b)) => Some(a / b),
         _ => None,
     };
-    let f0 = rig.f0;
     rows.push(Claim::numeric(
         "test1.pd.rise_ratio",
         "§4.2 Test 1, Fig. 27",
