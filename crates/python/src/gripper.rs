@@ -283,6 +283,7 @@ fn problem(
         step_info: StepInfoOptions {
             rise_limits: pair(rise_limits, "RiseTimeLimits")?,
             settling_band: finite(settling_band, "SettlingTimeThreshold")?,
+            ..StepInfoOptions::default()
         },
     };
     p.validate_linear().map_err(|e| err("tune", e))?;

@@ -552,6 +552,7 @@ fn step_info<'py>(
     let opts = StepInfoOptions {
         rise_limits: pair(RiseTimeLimits, "RiseTimeLimits")?,
         settling_band: finite(SettlingTimeThreshold, "SettlingTimeThreshold")?,
+        ..StepInfoOptions::default()
     };
     opts.validate().map_err(|e| lti_err("step_info", e))?;
     let yfinal = crate::args::finite_opt(yfinal, "yfinal")?;
