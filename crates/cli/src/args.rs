@@ -272,7 +272,7 @@ pub struct DigitalArgs {
     #[arg(
         long,
         value_name = "K",
-        default_value_t = 300.0,
+        default_value_t = piezogrip_thesis::TEST1.gain,
         allow_hyphen_values = true
     )]
     pub gain: f64,
@@ -280,7 +280,7 @@ pub struct DigitalArgs {
     #[arg(
         long,
         value_name = "L",
-        default_value_t = 25.0,
+        default_value_t = piezogrip_thesis::TEST1.rate_gain,
         allow_hyphen_values = true
     )]
     pub rate_gain: f64,

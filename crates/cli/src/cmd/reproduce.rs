@@ -82,8 +82,9 @@ fn render(r: &Reproduction) -> String {
     ));
     if r.plant_gain_scale != 1.0 {
         out.push_str(&format!(
-            "  CALIBRATED: plant gain × {:.4}, so the proportional loop's critical gain is 500\n",
-            r.plant_gain_scale
+            "  CALIBRATED: plant gain × {:.4}, so the proportional loop's critical gain is {}\n",
+            r.plant_gain_scale,
+            piezogrip_thesis::CRITICAL_GAIN
         ));
     }
     out.push_str(&format!(

@@ -5,7 +5,7 @@ use crate::error::{CliError, Result, failure, usage, usage_msg};
 use crate::output::write_atomic;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use piezogrip_plot::{Figure, Format, Size, render};
-use piezogrip_report::{FigureOptions, figures};
+use piezogrip_report::{FigureOptions, figure_set};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -135,41 +135,60 @@ pub fn figures_cmd(a: FiguresArgs) -> Result<()> {
     let opts = options(&a.models)?;
     check_dir(&a.out)?;
     let pb = progress(8, "computing figures");
-    let figs =
-        figures(&opts, &|done, _| pb.set_position(done as u64)).map_err(failure("figures"))?;
+    let set = figure_set(&opts, &|done, _| pb.set_position(done as u64))
+        .map_err(failure("figures"))?;
     pb.finish_and_clear();
-    let mut targets = Vec::new();
-    for f in &figs {
-        targets.push(a.out.join(format!("{}.svg", f.name)));
-        if a.png {
-            targets.push(a.out.join(format!("{}.png", f.name)));
-        }
+    let figs = set.figures;
+    // A figure that cannot be computed or drawn for these models is named with its reason; the
+    // rest are written.
+    let mut unavailable: Vec<String> = set.unavailable.iter().map(|u| u.to_string()).collect();
+    let mut formats = vec![Format::Svg];
+    if a.png {
+        formats.push(Format::Png);
     }
-    check_targets(&targets, a.force)?;
     // Render everything before writing anything.
     let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     let pb = progress(figs.len() as u64, "drawing");
     for f in &figs {
-        let mut formats = vec![Format::Svg];
-        if a.png {
-            formats.push(Format::Png);
-        }
-        for fmt in formats {
-            let bytes = render(&f.figure, fmt, Size::default())
-                .map_err(|e| CliError::Failure(anyhow::anyhow!("figure {}: {e}", f.name)))?;
-            files.push((a.out.join(format!("{}.{}", f.name, fmt.extension())), bytes));
+        let rendered: std::result::Result<Vec<_>, String> = formats
+            .iter()
+            .map(|&fmt| {
+                render(&f.figure, fmt, Size::default())
+                    .map(|bytes| (a.out.join(format!("{}.{}", f.name, fmt.extension())), bytes))
+                    .map_err(|e| format!("{}: not available: cannot draw it: {e}", f.name))
+            })
+            .collect();
+        match rendered {
+            Ok(r) => files.extend(r),
+            Err(why) => unavailable.push(why),
         }
         pb.inc(1);
     }
     pb.finish_and_clear();
+    if files.is_empty() {
+        return Err(CliError::Failure(anyhow::anyhow!(
+            "no figure can be computed for these models: {}",
+            unavailable.join("; ")
+        )));
+    }
+    let targets: Vec<PathBuf> = files.iter().map(|(p, _)| p.clone()).collect();
+    check_targets(&targets, a.force)?;
     make_dir(&a.out)?;
     for (path, bytes) in &files {
         write_atomic(path, bytes, true)?;
     }
+    for u in &unavailable {
+        crate::output::note(u);
+    }
     crate::output::note(format_args!(
-        "{} files written to {}",
+        "{} files written to {}{}",
         files.len(),
-        a.out.display()
+        a.out.display(),
+        if unavailable.is_empty() {
+            String::new()
+        } else {
+            format!("; {} figure(s) not available (above)", unavailable.len())
+        }
     ));
     Ok(())
 }

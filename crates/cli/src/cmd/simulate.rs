@@ -76,7 +76,7 @@ fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
     use piezogrip_firmware::units::Seconds;
     let hz = sample_rate(a.sample_rate, &apparatus)?;
     let mut opts = piezogrip_sim::sil::GraspOptions {
-        target: finite("--target", a.target.unwrap_or(2.7))?,
+        target: finite("--target", a.target.unwrap_or(piezogrip_thesis::STEP_FORCE.1))?,
         seed: a.seed,
         ..Default::default()
     };
@@ -233,7 +233,9 @@ pub fn digital(a: DigitalArgs) -> Result<()> {
                 ]);
             }
             let mut t = format!(
-                "Force step 0.45 → 2.7 N on the simulated apparatus, {} law, K = {}, ℓ = {}\n",
+                "Force step {} → {} N on the simulated apparatus, {} law, K = {}, ℓ = {}\n",
+                piezogrip_thesis::STEP_FORCE.0,
+                piezogrip_thesis::STEP_FORCE.1,
                 a.loop_kind.name(),
                 gain,
                 rate_gain
