@@ -67,6 +67,43 @@ pub enum Error {
         /// Iterations used.
         iterations: usize,
     },
+    /// A polynomial's degree exceeds [`crate::tf::MAX_DEGREE`].
+    #[error("degree {degree} is too high: at most {max} is accepted")]
+    DegreeTooHigh {
+        /// The degree given.
+        degree: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// A number is finite but outside the magnitudes the analysis can carry through (a
+    /// subnormal such as 1e-320, or beyond 1e300, where the next product overflows).
+    #[error(
+        "{name} = {value:e} is out of range: expected 0 or a magnitude in [{min:e}, {max:e}]",
+        min = MIN_MAGNITUDE,
+        max = MAX_MAGNITUDE
+    )]
+    Magnitude {
+        /// The number's role.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// An input (file, reader, string) is larger than its documented limit.
+    #[error("{what} is larger than the limit of {limit} bytes")]
+    InputTooLarge {
+        /// What was read.
+        what: &'static str,
+        /// The limit, bytes.
+        limit: u64,
+    },
+    /// An input could not be read or decoded.
+    #[error("{what}: {message}")]
+    Input {
+        /// What was read.
+        what: &'static str,
+        /// The reader's or decoder's message.
+        message: String,
+    },
     /// Two inputs that must have the same length do not.
     #[error("{what}: lengths {left} and {right} differ")]
     LengthMismatch {
@@ -91,6 +128,25 @@ pub enum Error {
 
 /// Result alias for this crate.
 pub type Result<T, E = Error> = core::result::Result<T, E>;
+
+/// Smallest non-zero magnitude accepted at the crate's boundary (coefficients, gains): far
+/// above the subnormal range (below 2.2e-308), so squares and products of two such numbers are
+/// still representable in practice.
+pub const MIN_MAGNITUDE: f64 = 1e-300;
+
+/// Largest magnitude accepted at the crate's boundary.
+pub const MAX_MAGNITUDE: f64 = 1e300;
+
+/// Checks that `value` is finite and either 0 or of a magnitude in
+/// [[`MIN_MAGNITUDE`], [`MAX_MAGNITUDE`]].
+pub fn representable(value: f64, name: &'static str) -> Result<f64> {
+    finite(value, name)?;
+    let a = value.abs();
+    if a != 0.0 && !(MIN_MAGNITUDE..=MAX_MAGNITUDE).contains(&a) {
+        return Err(Error::Magnitude { name, value });
+    }
+    Ok(value)
+}
 
 pub(crate) fn finite(value: f64, name: &'static str) -> Result<f64> {
     if value.is_finite() {

@@ -10,6 +10,7 @@
 //!   [`feedback`](TransferFunction::feedback), [`minreal`](TransferFunction::minreal),
 //!   [`dc_gain`](TransferFunction::dc_gain) (exact when an integrator cancels), and
 //!   [`parse`] for expressions such as `830*(s+5.2)/(s*(s+100)*(s+50)*(s+15))`;
+//! - [`search`]: the one bounded bisection and golden-section search of the workspace;
 //! - [`StateSpace`]: balanced realization, exact ZOH/FOH and Tustin discretization;
 //! - [`StepModel`], [`step_response`], [`impulse_response`], [`forced_response`],
 //!   [`default_grid`]: time responses, in closed form where the poles are distinct;
@@ -30,6 +31,7 @@ pub mod response;
 pub mod rlocus;
 pub mod roots;
 pub mod routh;
+pub mod search;
 pub mod ss;
 pub mod stepinfo;
 pub mod tf;
@@ -38,10 +40,10 @@ pub mod tf;
 pub type C64 = nalgebra::Complex<f64>;
 
 pub use damping::{PoleDamping, damp, dominant_pair};
-pub use error::{Error, Result};
+pub use error::{Error, Result, representable};
 pub use margins::{Margins, bode, margins};
 pub use modal::StepModel;
-pub use parse::parse;
+pub use parse::{from_json, parse};
 pub use poly::Poly;
 pub use response::{
     Hold, TimeGrid, TimeResponse, default_grid, forced_response, impulse_response, step_response,
@@ -55,4 +57,4 @@ pub use stepinfo::{
     StepInfo, StepInfoOptions, Trace, check_settles, step_info, step_info_from_samples,
     step_info_on,
 };
-pub use tf::{Sign, TransferFunction};
+pub use tf::{MAX_DEGREE, Sign, TransferFunction};

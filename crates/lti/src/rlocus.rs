@@ -6,7 +6,7 @@
 //! `B = n_G (d_R + ℓ n_R)`, and the Figure 23 loop is `A = d_G d_R + ℓ n_G n_R`, `B = n_G d_R`.
 
 use crate::C64;
-use crate::error::{Error, Result, finite};
+use crate::error::{Error, Result};
 use crate::poly::Poly;
 use crate::roots::roots;
 use crate::tf::TransferFunction;
@@ -87,7 +87,7 @@ fn check(a: &Poly, b: &Poly) -> Result<()> {
 pub fn root_locus(a: &Poly, b: &Poly, gains: &[f64]) -> Result<RootLocus> {
     check(a, b)?;
     for &k in gains {
-        finite(k, "gain")?;
+        crate::error::representable(k, "gain")?;
     }
     let n = a.degree();
     let mut branches: Vec<Vec<C64>> = vec![Vec::with_capacity(gains.len()); n];

@@ -85,7 +85,7 @@ fn nonzero_roots(q: &Poly) -> Result<Vec<C64>> {
     for i in 0..n {
         c[(i, n - 1)] = -a[i];
     }
-    crate::ss::balance(&mut c);
+    crate::ss::balance(&mut c)?;
     let mut r: Vec<C64> = match nalgebra::linalg::Schur::try_new(c, f64::EPSILON, SCHUR_MAX_ITER) {
         Some(schur) => schur
             .complex_eigenvalues()

@@ -13,7 +13,7 @@
 //! It is deliberately independent of the root finder, so that tests can check one against the
 //! other (the root locus's imaginary-axis crossing).
 
-use crate::error::{Error, Result, finite};
+use crate::error::{Error, Result};
 use crate::poly::Poly;
 
 /// What happened while building a Routh table.
@@ -194,8 +194,8 @@ pub fn stability_range(
     k_min: f64,
     k_max: f64,
 ) -> Result<Option<StabilityRange>> {
-    finite(k_min, "k_min")?;
-    finite(k_max, "k_max")?;
+    crate::error::representable(k_min, "k_min")?;
+    crate::error::representable(k_max, "k_max")?;
     if !(k_min > 0.0 && k_max > k_min) {
         return Err(Error::OutOfRange {
             name: "k_min",
@@ -216,11 +216,15 @@ pub fn stability_range(
     let Some(i0) = first_stable else {
         return Ok(None);
     };
-    let lower = (i0 > 0).then(|| bisect(a, b, gain(i0 - 1), gain(i0), false));
+    let lower = if i0 > 0 {
+        Some(bisect(a, b, gain(i0 - 1), gain(i0), false)?)
+    } else {
+        None
+    };
     let mut upper = None;
     for i in i0 + 1..=steps {
         if !stable_at(a, b, gain(i)) {
-            upper = Some(bisect(a, b, gain(i - 1), gain(i), true));
+            upper = Some(bisect(a, b, gain(i - 1), gain(i), true)?);
             break;
         }
     }
@@ -228,19 +232,16 @@ pub fn stability_range(
 }
 
 /// Bisects the stability boundary between `lo` and `hi`; `stable_below` says which side is stable.
-fn bisect(a: &Poly, b: &Poly, mut lo: f64, mut hi: f64, stable_below: bool) -> f64 {
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if stable_at(a, b, mid) == stable_below {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo <= 1e-13 * hi {
-            break;
-        }
-    }
-    0.5 * (lo + hi)
+fn bisect(a: &Poly, b: &Poly, lo: f64, hi: f64, stable_below: bool) -> Result<f64> {
+    use crate::search::{Scale, Steps, bisect};
+    let br = bisect(
+        lo,
+        hi,
+        Scale::Linear,
+        Steps::to_tolerance(1e-13, 200),
+        |k| Ok::<_, Error>(stable_at(a, b, k) == stable_below),
+    )?;
+    Ok(br.mid(Scale::Linear))
 }
 
 #[cfg(test)]

@@ -111,7 +111,7 @@ impl StateSpace {
         }
         let c = RowDVector::from_iterator(n, (0..n).map(|j| rem.coeff(j)));
         let mut ss = Self::new(a, b, c, d)?;
-        ss.balance();
+        ss.balance()?;
         Ok(ss)
     }
 
@@ -122,13 +122,17 @@ impl StateSpace {
 
     /// Balances `A` by a diagonal similarity `T⁻¹ A T` with power-of-two entries, updating `B`
     /// and `C` so the transfer function is unchanged.
-    pub fn balance(&mut self) {
-        let t = balance(&mut self.a);
+    pub fn balance(&mut self) -> Result<()> {
+        let t = balance(&mut self.a)?;
         for (i, f) in t.iter().enumerate() {
             // x_i' = x_i / f  =>  b_i / f, c_i * f
             self.b[i] /= f;
             self.c[i] *= f;
         }
+        if self.b.iter().chain(self.c.iter()).any(|v| !v.is_finite()) {
+            return Err(Error::NonFinite("balanced state-space entry"));
+        }
+        Ok(())
     }
 
     /// Exact discretization with sample period `dt` (s).
@@ -138,6 +142,11 @@ impl StateSpace {
         match method {
             Discretization::Zoh => {
                 let (phi, gamma) = self.zoh_blocks(dt);
+                if phi.iter().chain(gamma.iter()).any(|v| !v.is_finite()) {
+                    return Err(Error::NonFinite(
+                        "the discretized model (A·dt too large for a matrix exponential)",
+                    ));
+                }
                 Ok(DiscreteStateSpace {
                     a: phi,
                     b: gamma,
@@ -171,7 +180,7 @@ impl StateSpace {
         let mut m = DMatrix::zeros(n + 1, n + 1);
         m.view_mut((0, 0), (n, n)).copy_from(&(&self.a * dt));
         m.view_mut((0, n), (n, 1)).copy_from(&(&self.b * dt));
-        let e = m.exp();
+        let e = bounded_exp(&m);
         (
             e.view((0, 0), (n, n)).into_owned(),
             e.view((0, n), (n, 1)).column(0).into_owned(),
@@ -186,7 +195,7 @@ impl StateSpace {
         m.view_mut((0, 0), (n, n)).copy_from(&(&self.a * dt));
         m.view_mut((0, n), (n, 1)).copy_from(&(&self.b * dt));
         m[(n, n + 1)] = 1.0;
-        let e = m.exp();
+        let e = bounded_exp(&m);
         (
             e.view((0, 0), (n, n)).into_owned(),
             e.view((0, n), (n, 1)).column(0).into_owned(),
@@ -223,10 +232,19 @@ impl DiscreteStateSpace {
 /// Parlett–Reinsch balancing by powers of two (exact in floating point): the diagonal similarity
 /// `T⁻¹ A T` that makes row and column norms comparable, so eigenvalues and matrix exponentials
 /// are computed to the accuracy the entries deserve. Returns the diagonal of `T`.
-pub fn balance(a: &mut DMatrix<f64>) -> Vec<f64> {
+///
+/// Bounded: at most [`BALANCE_SWEEPS`] sweeps, and each scaling factor is found in at most
+/// [`BALANCE_FACTOR_STEPS`] doublings (the whole exponent range of `f64`). A matrix with a
+/// non-finite entry, or whose row and column sums overflow, is refused with
+/// [`Error::NonFinite`] before it is touched (it once made the loop below spin forever, as
+/// `inf / 4 = inf`); a factor that would make an entry non-finite is not applied.
+pub fn balance(a: &mut DMatrix<f64>) -> Result<Vec<f64>> {
     let n = a.nrows();
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(Error::NonFinite("matrix entry to balance"));
+    }
     let mut t = vec![1.0; n];
-    for _sweep in 0..100 {
+    for _sweep in 0..BALANCE_SWEEPS {
         let mut converged = true;
         for i in 0..n {
             let mut c = 0.0;
@@ -237,22 +255,42 @@ pub fn balance(a: &mut DMatrix<f64>) -> Vec<f64> {
                     r += a[(i, j)].abs();
                 }
             }
+            if !(c.is_finite() && r.is_finite()) {
+                return Err(Error::NonFinite("row or column sum while balancing"));
+            }
             if c == 0.0 || r == 0.0 {
                 continue;
             }
             let s = c + r;
-            let mut f = 1.0;
+            let mut f = 1.0_f64;
             let mut g = r / 2.0;
-            while c < g {
+            let mut steps = 0;
+            while c < g && steps < BALANCE_FACTOR_STEPS && (c * 4.0).is_finite() {
                 f *= 2.0;
                 c *= 4.0;
+                steps += 1;
             }
             g = r * 2.0;
-            while c > g {
+            steps = 0;
+            while c > g && steps < BALANCE_FACTOR_STEPS && f / 2.0 > 0.0 {
                 f /= 2.0;
                 c /= 4.0;
+                steps += 1;
             }
-            if (c + r) / f < 0.95 * s {
+            if (c + r) / f < 0.95 * s && (c + r) / f > 0.0 {
+                // Apply only if every scaled entry stays finite and non-zero entries stay
+                // non-zero (no overflow to ∞, no underflow to 0).
+                let safe = (0..n).all(|j| {
+                    let row = a[(i, j)] / f;
+                    let col = a[(j, i)] * f;
+                    row.is_finite()
+                        && col.is_finite()
+                        && (a[(i, j)] == 0.0 || row != 0.0)
+                        && (a[(j, i)] == 0.0 || col != 0.0)
+                });
+                if !safe {
+                    continue;
+                }
                 converged = false;
                 for j in 0..n {
                     a[(i, j)] /= f;
@@ -265,7 +303,31 @@ pub fn balance(a: &mut DMatrix<f64>) -> Vec<f64> {
             break;
         }
     }
-    t
+    Ok(t)
+}
+
+/// Sweeps of [`balance`] at most (it converges in a handful on this project's matrices).
+pub const BALANCE_SWEEPS: usize = 100;
+
+/// Doublings per scaling factor in [`balance`] at most: 2¹¹⁰⁰ spans every `f64` ratio.
+pub const BALANCE_FACTOR_STEPS: usize = 1_100;
+
+/// Largest 1-norm of `A·dt` whose exponential is attempted (1e18: the Padé scaling and squaring
+/// then needs about 60 squarings). Beyond it, or with a non-finite entry, nalgebra's `exp`
+/// computes a scaling exponent of ∞ and squares "forever" (`inf as u64` iterations); the
+/// result here is a matrix of NaN instead, which every caller reports as non-finite.
+pub const EXPM_MAX_NORM: f64 = 1e18;
+
+/// `e^M`, or NaN everywhere when `M` is non-finite or its 1-norm exceeds [`EXPM_MAX_NORM`].
+pub(crate) fn bounded_exp(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let norm = m
+        .column_iter()
+        .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0_f64, f64::max);
+    if !(norm.is_finite() && norm <= EXPM_MAX_NORM) || m.iter().any(|v| !v.is_finite()) {
+        return DMatrix::from_element(m.nrows(), m.ncols(), f64::NAN);
+    }
+    m.exp()
 }
 
 pub(crate) fn check_dt(dt: f64) -> Result<()> {
@@ -339,5 +401,50 @@ mod tests {
                 .unwrap();
         assert!(ss.c2d(0.0, Discretization::Zoh).is_err());
         assert!(ss.c2d(f64::NAN, Discretization::Zoh).is_err());
+    }
+
+    /// Issue 16: `step --gain 1e-320` hung in `balance` (`while c > g { c /= 4 }` with c = ∞).
+    /// The gain is refused at the boundary, with the allowed range, and `balance` itself is
+    /// bounded and refuses non-finite matrices.
+    #[test]
+    fn subnormal_gain_and_infinite_entries_do_not_hang() {
+        let g = TransferFunction::from_descending(
+            &[830.0, 4316.0],
+            &[1.0, 165.0, 7250.0, 75000.0, 0.0],
+        )
+        .unwrap();
+        let e = g.scale(1e-320).unwrap_err();
+        assert!(e.to_string().contains("[1e-300, 1e300]"), "{e}");
+        let mut m = DMatrix::from_row_slice(2, 2, &[0.0, f64::INFINITY, 1.0, 0.0]);
+        assert_eq!(
+            balance(&mut m),
+            Err(Error::NonFinite("matrix entry to balance"))
+        );
+        // Entries 600 decades apart: bounded, and the similarity keeps the product of the
+        // off-diagonal pair (the characteristic polynomial λ² − bc) exactly.
+        let mut m = DMatrix::from_row_slice(2, 2, &[0.0, 1e-300, 1e300, 0.0]);
+        let t = balance(&mut m).unwrap();
+        assert_eq!(t.len(), 2);
+        assert!((m[(0, 1)] * m[(1, 0)] - 1.0).abs() < 1e-15);
+    }
+
+    proptest::proptest! {
+        /// Any matrix of any f64 entries (subnormal, huge, infinite, NaN): `balance` returns.
+        #[test]
+        fn balance_always_ends(v in proptest::collection::vec(proptest::num::f64::ANY, 9)) {
+            let mut m = DMatrix::from_row_slice(3, 3, &v);
+            let _ = balance(&mut m);
+        }
+
+        /// Any coefficient: building, realising and discretising returns, never hangs.
+        #[test]
+        fn realisation_always_ends(c in proptest::collection::vec(proptest::num::f64::ANY, 4)) {
+            if let Ok(tf) = TransferFunction::from_descending(&[c[0]], &[1.0, c[1], c[2], c[3]]) {
+                if let Ok(ss) = StateSpace::from_tf(&tf) {
+                    let _ = ss.c2d(1e-3, Discretization::Zoh);
+                }
+                let _ = tf.poles();
+            }
+        }
     }
 }

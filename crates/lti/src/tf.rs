@@ -5,7 +5,7 @@
 //! python-control); call [`TransferFunction::minreal`] to cancel pole/zero pairs.
 
 use crate::C64;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, representable};
 use crate::poly::Poly;
 use core::fmt;
 use core::ops::{Add, Div, Mul, Neg, Sub};
@@ -26,15 +26,31 @@ pub enum Sign {
     Positive,
 }
 
+/// Largest polynomial degree of a numerator or denominator, whatever the route (expression,
+/// coefficient file, arithmetic through [`TransferFunction::new`]): far above any model of this
+/// field (the thesis's loops are of order 6), low enough that root finding and realisation stay
+/// within milliseconds.
+pub const MAX_DEGREE: usize = 200;
+
 impl TransferFunction {
-    /// `num/den`. Errors if the denominator is zero or any coefficient is not finite. Improper
-    /// systems are allowed here (they are useful intermediate results); time responses check.
+    /// `num/den`. Errors if the denominator is zero, a coefficient is not finite or is outside
+    /// the magnitudes [`crate::error::representable`] accepts (before and after making the
+    /// denominator monic), or a degree exceeds [`MAX_DEGREE`]. Improper systems are allowed here
+    /// (they are useful intermediate results); time responses check.
     pub fn new(num: Poly, den: Poly) -> Result<Self> {
-        if !num.is_finite() {
-            return Err(Error::NonFinite("numerator coefficient"));
-        }
-        if !den.is_finite() {
-            return Err(Error::NonFinite("denominator coefficient"));
+        for (p, name) in [
+            (&num, "numerator coefficient"),
+            (&den, "denominator coefficient"),
+        ] {
+            if p.degree() > MAX_DEGREE {
+                return Err(Error::DegreeTooHigh {
+                    degree: p.degree(),
+                    max: MAX_DEGREE,
+                });
+            }
+            for &c in p.coeffs() {
+                representable(c, name)?;
+            }
         }
         if den.is_zero() {
             return Err(Error::ZeroDenominator);
@@ -47,8 +63,11 @@ impl TransferFunction {
             let div = |p: &Poly| Poly::new(p.coeffs().iter().map(|c| c / lead).collect());
             (div(&num), div(&den))
         };
-        if !num.is_finite() || !den.is_finite() {
-            return Err(Error::NonFinite("normalised coefficient"));
+        for &c in num.coeffs().iter().chain(den.coeffs()) {
+            representable(
+                c,
+                "coefficient divided by the leading denominator coefficient",
+            )?;
         }
         Ok(Self { num, den })
     }
