@@ -26,6 +26,15 @@ pub enum Error {
         /// The constraints that it violates, by name.
         violated: Vec<String>,
     },
+    /// The search could not narrow the box down to a resolved optimum within its zoom levels:
+    /// refused rather than answered.
+    #[error("the search could not resolve the optimum in the gain box {}..{} after {levels} zoom levels; narrow the box", gain.0, gain.1)]
+    Unresolved {
+        /// The K box searched.
+        gain: (f64, f64),
+        /// Zoom levels used.
+        levels: usize,
+    },
     /// An analysis step failed.
     #[error(transparent)]
     Lti(#[from] piezogrip_lti::Error),

@@ -200,6 +200,7 @@ impl GainBox {
             if !v.is_finite() {
                 return Err(Error::NonFinite(name));
             }
+            piezogrip_lti::representable(v, name)?;
         }
         if k0 <= 0.0 {
             return Err(Error::Invalid {

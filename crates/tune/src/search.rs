@@ -22,8 +22,29 @@
 use crate::error::{Error, Result};
 use crate::eval::{Metrics, evaluate};
 use crate::problem::Problem;
+use piezogrip_lti::search::{self, Scale, Steps};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A box side is scanned on a logarithmic scale when it spans more than this ratio (and starts
+/// above 0); narrower sides, and sides from 0, are scanned linearly.
+pub const LOG_SCAN_RATIO: f64 = 10.0;
+
+/// The 2-D scan zooms (re-scans between the best line's neighbours) until that bracket is at
+/// most this wide relative to the best K (the thesis box's 32 lines over 50..1200 already are).
+pub const ZOOM_RESOLUTION: f64 = 0.5;
+
+/// Zoom levels at most; a box still unresolved after them is [`Error::Unresolved`] rather than
+/// an answer.
+pub const MAX_ZOOM_LEVELS: usize = 12;
+
+fn scale_of(lo: f64, hi: f64) -> Scale {
+    if lo > 0.0 && hi / lo > LOG_SCAN_RATIO {
+        Scale::Log
+    } else {
+        Scale::Linear
+    }
+}
 
 /// Something that scores a pair of gains.
 pub trait Evaluator: Sync {
@@ -152,70 +173,43 @@ impl<E: Evaluator> Ctx<'_, E> {
         }
     }
 
-    /// The feasible-side edge between `x_bad` (infeasible) and `x_good` (feasible).
-    fn edge(&self, axis: Axis, mut x_bad: f64, mut x_good: f64, mut good: Metrics) -> Metrics {
-        for _ in 0..self.settings.bisection_steps {
-            let mid = 0.5 * (x_bad + x_good);
-            let m = self.at(axis, mid);
-            if self.ok(&m) {
-                x_good = mid;
+    /// The feasible-side edge between `x_bad` (infeasible) and `x_good` (feasible): the shared
+    /// bounded bisection ([`piezogrip_lti::search::bisect`]), on the line's scale.
+    fn edge(&self, axis: Axis, x_bad: f64, x_good: f64, good: Metrics, scale: Scale) -> Metrics {
+        let mut good = good;
+        let steps = Steps::fixed(self.settings.bisection_steps.min(search::MAX_ITERATIONS));
+        let _ = search::bisect(x_good, x_bad, scale, steps, |x| {
+            let m = self.at(axis, x);
+            let ok = self.ok(&m);
+            if ok {
                 good = m;
-            } else {
-                x_bad = mid;
             }
-        }
+            Ok::<_, Error>(ok)
+        });
         good
     }
 
-    /// Golden-section minimisation of the score over `[a, b]` on a line, returning the best point
-    /// seen (starting from `start`).
-    fn golden(&self, axis: Axis, mut a: f64, mut b: f64, start: Metrics) -> Metrics {
-        let r = 0.5 * (5f64.sqrt() - 1.0);
+    /// Golden-section minimisation of the score over `[a, b]` on a line (the shared
+    /// [`piezogrip_lti::search::golden`]), returning the best point seen (starting from `start`).
+    fn golden(&self, axis: Axis, a: f64, b: f64, start: Metrics, scale: Scale) -> Metrics {
         let mut best = start;
-        let mut c = b - r * (b - a);
-        let mut d = a + r * (b - a);
-        let mut mc = self.at(axis, c);
-        let mut md = self.at(axis, d);
-        for _ in 0..self.settings.golden_steps {
-            for m in [&mc, &md] {
-                if self.better(Some(&best), m) {
-                    best = m.clone();
-                }
-            }
-            if self.score(&mc) <= self.score(&md) {
-                b = d;
-                d = c;
-                md = mc;
-                c = b - r * (b - a);
-                mc = self.at(axis, c);
-            } else {
-                a = c;
-                c = d;
-                mc = md;
-                d = a + r * (b - a);
-                md = self.at(axis, d);
-            }
-        }
-        for m in [mc, md] {
+        let steps = Steps::fixed(self.settings.golden_steps.min(search::MAX_ITERATIONS));
+        let _ = search::golden(a, b, scale, steps, |x| {
+            let m = self.at(axis, x);
+            let s = self.score(&m);
             if self.better(Some(&best), &m) {
                 best = m;
             }
-        }
+            Ok::<_, Error>(s)
+        });
         best
     }
 
     /// The best point on a line sampled at `n` points in `[lo, hi]`.
     fn line(&self, axis: Axis, lo: f64, hi: f64, n: usize) -> LineBest {
         let n = if hi > lo { n.max(2) } else { 1 };
-        let xs: Vec<f64> = (0..n)
-            .map(|i| {
-                if n == 1 {
-                    lo
-                } else {
-                    lo + (hi - lo) * i as f64 / (n - 1) as f64
-                }
-            })
-            .collect();
+        let scale = scale_of(lo, hi);
+        let xs = search::grid(lo, hi, n, scale);
         let ms: Vec<Metrics> = xs.iter().map(|&x| self.at(axis, x)).collect();
         let mut best: Option<Metrics> = None;
         let mut best_idx = None;
@@ -230,9 +224,9 @@ impl<E: Evaluator> Ctx<'_, E> {
             let (a, b) = (self.ok(&ms[i - 1]), self.ok(&ms[i]));
             if a != b {
                 let e = if b {
-                    self.edge(axis, xs[i - 1], xs[i], ms[i].clone())
+                    self.edge(axis, xs[i - 1], xs[i], ms[i].clone(), scale)
                 } else {
-                    self.edge(axis, xs[i], xs[i - 1], ms[i - 1].clone())
+                    self.edge(axis, xs[i], xs[i - 1], ms[i - 1].clone(), scale)
                 };
                 if self.better(best.as_ref(), &e) {
                     best = Some(e);
@@ -247,7 +241,7 @@ impl<E: Evaluator> Ctx<'_, E> {
             && self.ok(&ms[i - 1])
             && self.ok(&ms[i + 1])
         {
-            best = Some(self.golden(axis, xs[i - 1], xs[i + 1], ms[i].clone()));
+            best = Some(self.golden(axis, xs[i - 1], xs[i + 1], ms[i].clone(), scale));
         }
         let closest = ms
             .iter()
@@ -302,25 +296,50 @@ pub fn search<E: Evaluator>(
         lb.best
     } else {
         let nk = settings.gain_lines.max(3);
-        let ks: Vec<f64> = (0..nk)
-            .map(|i| k0 + (k1 - k0) * i as f64 / (nk - 1) as f64)
-            .collect();
-        let lines: Vec<LineBest> = ks
-            .par_iter()
-            .map(|&k| ctx.line(Axis::Rate(k), l0, l1, settings.line_points))
-            .collect();
-        let mut best_i = None;
-        let mut best: Option<Metrics> = None;
-        for (i, lb) in lines.into_iter().enumerate() {
-            keep_closest(lb.closest);
-            if let Some(m) = lb.best
-                && ctx.better(best.as_ref(), &m)
-            {
-                best = Some(m);
-                best_i = Some(i);
+        // Scan lines of constant K (log-spaced on a wide box), then zoom: re-scan between the
+        // best line's neighbours until that bracket is narrow relative to K, so the answer does
+        // not depend on how wide the box is (issue 16: 1..1e6 once missed K = 4,380).
+        let (mut ka, mut kb) = (k0, k1);
+        let mut found: Option<(Metrics, f64, f64)> = None;
+        let mut resolved = false;
+        for _level in 0..MAX_ZOOM_LEVELS {
+            let ks = search::grid(ka, kb, nk, scale_of(ka, kb));
+            let lines: Vec<LineBest> = ks
+                .par_iter()
+                .map(|&k| ctx.line(Axis::Rate(k), l0, l1, settings.line_points))
+                .collect();
+            let mut best_i = None;
+            let mut best: Option<Metrics> = found.as_ref().map(|f| f.0.clone());
+            for (i, lb) in lines.into_iter().enumerate() {
+                keep_closest(lb.closest);
+                if let Some(m) = lb.best
+                    && ctx.better(best.as_ref(), &m)
+                {
+                    best = Some(m);
+                    best_i = Some(i);
+                }
             }
+            let Some(i) = best_i else {
+                // Nothing better inside the zoomed bracket: the previous level's answer stands.
+                resolved = found.is_some();
+                break;
+            };
+            let b = best.expect("a best line has a best point");
+            let (na, nb) = (ks[i.saturating_sub(1)], ks[(i + 1).min(nk - 1)]);
+            found = Some((b.clone(), na, nb));
+            if nb - na <= ZOOM_RESOLUTION * b.gain {
+                resolved = true;
+                break;
+            }
+            (ka, kb) = (na, nb);
         }
-        if let (Some(i), Some(b)) = (best_i, best.clone()) {
+        if found.is_some() && !resolved {
+            return Err(Error::Unresolved {
+                gain: (k0, k1),
+                levels: MAX_ZOOM_LEVELS,
+            });
+        }
+        if let Some((b, ka, kb)) = found {
             // Follow the edge in K around the best line.
             let dl = (l1 - l0) / (settings.line_points.max(2) - 1) as f64;
             let window = |m: &Metrics| {
@@ -329,8 +348,6 @@ pub fn search<E: Evaluator>(
                     (m.rate_gain + 2.0 * dl).min(l1),
                 )
             };
-            let ka = ks[i.saturating_sub(1)];
-            let kb = ks[(i + 1).min(nk - 1)];
             let anchor = std::sync::Mutex::new(b.clone());
             let f = |k: f64| -> Metrics {
                 let (wa, wb) = window(&anchor.lock().expect("anchor lock"));
@@ -343,38 +360,16 @@ pub fn search<E: Evaluator>(
                 }
                 m
             };
-            let r = 0.5 * (5f64.sqrt() - 1.0);
-            let (mut a, mut bb) = (ka, kb);
-            let mut c = bb - r * (bb - a);
-            let mut d = a + r * (bb - a);
-            let mut mc = f(c);
-            let mut md = f(d);
             let mut top = b;
-            for _ in 0..settings.golden_steps {
-                for m in [&mc, &md] {
-                    if ctx.better(Some(&top), m) {
-                        top = m.clone();
-                    }
-                }
-                if ctx.score(&mc) <= ctx.score(&md) {
-                    bb = d;
-                    d = c;
-                    md = mc;
-                    c = bb - r * (bb - a);
-                    mc = f(c);
-                } else {
-                    a = c;
-                    c = d;
-                    mc = md;
-                    d = a + r * (bb - a);
-                    md = f(d);
-                }
-            }
-            for m in [mc, md] {
+            let steps = Steps::fixed(settings.golden_steps.min(search::MAX_ITERATIONS));
+            let _ = search::golden(ka, kb, scale_of(ka, kb), steps, |k| {
+                let m = f(k);
+                let s = ctx.score(&m);
                 if ctx.better(Some(&top), &m) {
                     top = m;
                 }
-            }
+                Ok::<_, Error>(s)
+            });
             Some(top)
         } else {
             None
