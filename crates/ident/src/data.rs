@@ -296,7 +296,10 @@ fn check_time(line: usize, t: f64, previous: f64) -> Result<()> {
 /// The factor that takes a value written in `unit` to SI, for the units oscilloscopes print:
 /// `s`, `ms`, `us`/`µs`/`μs`, `ns`, `V`, `mV`, `uV`, `kV`, `N`, `mN`, `A`, `mA` (any SI prefix
 /// from p to G before `s`, `V`, `N`, `A`), the words `second(s)`, `sec`, `volt(s)`, `newton(s)`,
-/// `amp(s)`, and the same wrapped in `()` or `[]`. `None` if not recognised.
+/// `amp(s)`, `msec`, `usec`, `nsec`, and the same wrapped in `()` or `[]`. `None` if not
+/// recognised — and a header or units row naming a selected column's unit that is not
+/// recognised is [`Error::UnknownUnit`] listing [`KNOWN_UNITS`], never read as SI (issue 16:
+/// `time (msec)` and `mS` once gave poles 1000× off).
 pub fn unit_scale(unit: &str) -> Option<f64> {
     let u = unit
         .trim()
@@ -309,7 +312,9 @@ pub fn unit_scale(unit: &str) -> Option<f64> {
     match lower.as_str() {
         "s" | "sec" | "secs" | "second" | "seconds" | "v" | "volt" | "volts" | "newton"
         | "newtons" | "amp" | "amps" | "ampere" | "amperes" => return Some(1.0),
-        "mv" => return Some(1e-3),
+        "mv" | "msec" | "msecs" => return Some(1e-3),
+        "usec" | "usecs" | "µsec" | "μsec" => return Some(1e-6),
+        "nsec" | "nsecs" => return Some(1e-9),
         _ => {}
     }
     let mut chars = u.chars();
@@ -430,9 +435,30 @@ fn detect_delimiter(line: &str) -> Delimiter {
     }
 }
 
-/// A header cell without its unit annotation, and the annotation's scale if it has one:
-/// `Time (ms)` → (`Time`, 1e-3).
-fn split_annotation(cell: &str) -> (String, Option<f64>) {
+/// The units [`unit_scale`] knows, as listed in an [`Error::UnknownUnit`] message.
+pub const KNOWN_UNITS: &str = "s, ms, us, µs, ns (any prefix p n u m k M G before s, V, N, A), \
+V, mV, kV, N, mN, kN, A, mA, sec, msec, usec, nsec, second(s), volt(s), newton(s), amp(s)";
+
+/// A header cell's annotation: absent, a known unit's scale, or an unknown unit's text.
+#[derive(Debug, Clone, PartialEq)]
+enum Annotation {
+    None,
+    Scale(f64),
+    Unknown(String),
+}
+
+impl Annotation {
+    fn scale(&self) -> Option<f64> {
+        match self {
+            Annotation::Scale(s) => Some(*s),
+            _ => None,
+        }
+    }
+}
+
+/// A header cell without its unit annotation, and the annotation: `Time (ms)` → (`Time`,
+/// 1e-3); `time (msec)` is known, `Time (furlong)` is an unknown unit.
+fn split_annotation(cell: &str) -> (String, Annotation) {
     let c = cell.trim();
     for (open, close) in [('(', ')'), ('[', ']')] {
         if c.ends_with(close)
@@ -441,11 +467,17 @@ fn split_annotation(cell: &str) -> (String, Option<f64>) {
             let name = c[..i].trim();
             let unit = &c[i + 1..c.len() - close.len_utf8()];
             if !name.is_empty() {
-                return (name.to_string(), unit_scale(unit));
+                return (
+                    name.to_string(),
+                    match unit_scale(unit) {
+                        Some(f) => Annotation::Scale(f),
+                        None => Annotation::Unknown(unit.trim().to_string()),
+                    },
+                );
             }
         }
     }
-    (c.to_string(), None)
+    (c.to_string(), Annotation::None)
 }
 
 fn is_comment(trimmed: &str, prefixes: &[String], delim: Delimiter) -> bool {
@@ -456,13 +488,28 @@ fn is_comment(trimmed: &str, prefixes: &[String], delim: Delimiter) -> bool {
     })
 }
 
+/// Largest record [`read_csv`] reads, bytes (256 MiB: ten million samples of three columns
+/// as an oscilloscope writes them). `/dev/zero` or an endless pipe stops here with
+/// [`Error::InputTooLarge`] instead of filling memory.
+pub const MAX_RECORD_BYTES: u64 = 256 << 20;
+
 /// Reads a record from a byte stream (a file, stdin): UTF-8, or Latin-1 where the bytes are not
-/// UTF-8. See [`parse_csv`].
-pub fn read_csv(mut reader: impl Read, opts: &CsvOptions) -> Result<Record> {
+/// UTF-8, reading at most [`MAX_RECORD_BYTES`]. See [`parse_csv`] and [`read_csv_limited`].
+pub fn read_csv(reader: impl Read, opts: &CsvOptions) -> Result<Record> {
+    read_csv_limited(reader, opts, MAX_RECORD_BYTES)
+}
+
+/// [`read_csv`] with a caller's size limit (bytes): one byte more is [`Error::InputTooLarge`],
+/// and nothing beyond it is read.
+pub fn read_csv_limited(reader: impl Read, opts: &CsvOptions, limit: u64) -> Result<Record> {
     let mut bytes = Vec::new();
     reader
+        .take(limit.saturating_add(1))
         .read_to_end(&mut bytes)
         .map_err(|e| Error::Read(e.to_string()))?;
+    if bytes.len() as u64 > limit {
+        return Err(Error::InputTooLarge { limit });
+    }
     let text = match String::from_utf8(bytes) {
         Ok(s) => s,
         Err(e) => e.into_bytes().iter().map(|&b| b as char).collect(),
@@ -483,6 +530,9 @@ impl Selected {
         self.explicit.or(self.from_file).unwrap_or(1.0)
     }
 }
+
+/// What each selected column is, for messages (time, input, output).
+const SLOT_NAMES: [&str; 3] = ["time column", "input column", "output column"];
 
 fn explicit_scale(unit: &Option<String>, what: &'static str) -> Result<Option<f64>> {
     match unit {
@@ -587,7 +637,7 @@ pub fn parse_csv(text: &str, opts: &CsvOptions) -> Result<Record> {
                 }
                 // Fall through: this line is data.
             } else {
-                let cells: Vec<(String, Option<f64>)> =
+                let cells: Vec<(String, Annotation)> =
                     fields.iter().map(|f| split_annotation(f)).collect();
                 for &(slot, col) in &wanted {
                     let (index, label) = match col {
@@ -622,14 +672,35 @@ pub fn parse_csv(text: &str, opts: &CsvOptions) -> Result<Record> {
                             }
                         }
                     };
+                    if let Some((_, Annotation::Unknown(unit))) = cells.get(index)
+                        && explicit[slot].is_none()
+                    {
+                        return Err(Error::UnknownUnit {
+                            what: SLOT_NAMES[slot],
+                            unit: unit.clone(),
+                        });
+                    }
                     selected[slot] = Some(Selected {
                         index,
                         label,
                         explicit: explicit[slot],
-                        from_file: cells.get(index).and_then(|c| c.1),
+                        from_file: cells.get(index).and_then(|c| c.1.scale()),
                     });
                 }
                 continue;
+            }
+        }
+        // A role given the time column itself (`--output-col 1`) fits time against time.
+        if let Some(t) = &selected[0] {
+            for slot in [1, 2] {
+                if let Some(sel) = &selected[slot]
+                    && sel.index == t.index
+                {
+                    return Err(Error::SameColumn {
+                        what: SLOT_NAMES[slot],
+                        column: sel.label.clone(),
+                    });
+                }
             }
         }
         // A data row, or a units row before the data.
@@ -682,9 +753,21 @@ pub fn parse_csv(text: &str, opts: &CsvOptions) -> Result<Record> {
                     .iter()
                     .all(|(_, e)| matches!(e, Error::BadNumber { .. }));
             if units_row {
-                for sel in selected.iter_mut().flatten() {
-                    if let Some(scale) = fields.get(sel.index).and_then(|f| unit_scale(f)) {
-                        sel.from_file = Some(scale);
+                for (slot, sel) in selected.iter_mut().enumerate() {
+                    let Some(sel) = sel else { continue };
+                    let Some(field) = fields.get(sel.index).filter(|f| !f.trim().is_empty())
+                    else {
+                        continue;
+                    };
+                    match unit_scale(field) {
+                        Some(scale) => sel.from_file = Some(scale),
+                        None if sel.explicit.is_none() => {
+                            return Err(Error::UnknownUnit {
+                                what: SLOT_NAMES[slot],
+                                unit: field.clone(),
+                            });
+                        }
+                        None => {}
                     }
                 }
                 continue;

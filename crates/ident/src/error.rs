@@ -101,7 +101,8 @@ pub enum Error {
     },
     /// A unit string is not one this crate knows.
     #[error(
-        "unknown unit '{unit}' for {what}: expected s, ms, us, ns, V, mV, uV, N, mN (any SI prefix)"
+        "unknown unit '{unit}' for {what}: expected one of {known} (or give the unit explicitly)",
+        known = crate::data::KNOWN_UNITS
     )]
     UnknownUnit {
         /// What the unit was for ("time column").
@@ -118,6 +119,34 @@ pub enum Error {
         value: String,
         /// What was expected.
         expected: &'static str,
+    },
+    /// The input is larger than the reader's limit.
+    #[error("the record is larger than the limit of {limit} bytes")]
+    InputTooLarge {
+        /// The limit (bytes).
+        limit: u64,
+    },
+    /// A time option lies outside the record it refers to.
+    #[error("{name} = {value} s lies outside the record, which runs from {first} s to {last} s")]
+    OutsideRecord {
+        /// The option.
+        name: &'static str,
+        /// Its value (s).
+        value: f64,
+        /// First sample time (s).
+        first: f64,
+        /// Last sample time (s).
+        last: f64,
+    },
+    /// Two roles were given the same column (the output fitted against time itself).
+    #[error(
+        "the {what} is the time column ({column}): a quantity cannot be identified against its own time axis; choose another column"
+    )]
+    SameColumn {
+        /// Which role ("output column").
+        what: &'static str,
+        /// The column, as the file names it.
+        column: String,
     },
     /// The record has no step to identify from.
     #[error("no step: {0}")]
@@ -152,6 +181,23 @@ pub enum Error {
 pub type Result<T, E = Error> = core::result::Result<T, E>;
 
 /// Rejects a non-finite or out-of-range option value.
+/// Refuses a time option outside `[first, last)` of the record's time axis.
+pub(crate) fn check_within(name: &'static str, t: f64, time: &[f64]) -> Result<f64> {
+    let (first, last) = match (time.first(), time.last()) {
+        (Some(&a), Some(&b)) => (a, b),
+        _ => return Ok(t),
+    };
+    if !(t >= first && t < last) {
+        return Err(Error::OutsideRecord {
+            name,
+            value: t,
+            first,
+            last,
+        });
+    }
+    Ok(t)
+}
+
 pub(crate) fn check_option(
     name: &'static str,
     value: f64,

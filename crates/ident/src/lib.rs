@@ -82,7 +82,7 @@ pub mod thesis;
 
 pub use data::{
     Column, ColumnNames, CsvOptions, DecimalSeparator, Delimiter, Record, Scales, parse_csv,
-    read_csv, unit_scale,
+    KNOWN_UNITS, MAX_RECORD_BYTES, read_csv, read_csv_limited, unit_scale,
 };
 pub use error::{Error, Result};
 pub use model::{PlantModel, critical_gain};

@@ -136,6 +136,7 @@ impl StepRecord {
             (None, t0, Some(u)) => (t0.unwrap_or(rec.time[0]), u),
         };
         check_option("trigger time", trigger_time, true, "a finite time (s)")?;
+        crate::error::check_within("trigger time", trigger_time, &rec.time)?;
         check_option(
             "amplitude",
             amplitude,

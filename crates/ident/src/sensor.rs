@@ -457,6 +457,7 @@ pub fn fit_rate_sensor(rec: &Record, opts: &SensorFitOptions) -> Result<SensorRe
     let (t0, baseline) = match opts.trigger_time {
         Some(t0) => {
             check_option("trigger time", t0, true, "a finite time (s)")?;
+            crate::error::check_within("trigger time", t0, &rec.time)?;
             let pre: Vec<f64> = (0..n_all)
                 .take_while(|&k| rec.time[k] < t0)
                 .map(|k| rec.output[k])
