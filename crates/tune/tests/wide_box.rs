@@ -52,10 +52,13 @@ fn wide_box_finds_what_brute_force_finds() {
 #[test]
 fn extreme_box_is_answered_as_well_or_refused() {
     let narrow = tune_linear(&with_box((1.0, 1e6))).unwrap().best;
-    match tune_linear(&with_box((1.0, 1e308))) {
+    // 1e308 itself is beyond the accepted magnitude: refused with the range.
+    let e = tune_linear(&with_box((1.0, 1e308))).unwrap_err().to_string();
+    assert!(e.contains("1e300"), "{e}");
+    match tune_linear(&with_box((1.0, 1e300))) {
         Ok(o) => assert!(
             o.best.rise_time <= narrow.rise_time * 1.005,
-            "1..1e308: K = {} rise {} s vs 1..1e6: K = {} rise {} s",
+            "1..1e300: K = {} rise {} s vs 1..1e6: K = {} rise {} s",
             o.best.gain,
             o.best.rise_time,
             narrow.gain,
