@@ -491,11 +491,12 @@ const VOLTAGE: Bounds = Bounds {
     hi: 15.0,
     expected: "a drive voltage in [-15, 15] V",
 };
+// The simulator's impact scenario starts open (gap > 0): the documented range is what it accepts.
 const GAP: Bounds = Bounds {
     lo: 0.0,
-    lo_closed: true,
+    lo_closed: false,
     hi: 0.05,
-    expected: "an initial gap in [0, 0.05] m",
+    expected: "an initial gap in (0, 0.05] m (the impact starts open)",
 };
 const SCENARIO_EXPECTED: &str = "one of: force-step, impact, open-loop-step, dc-response";
 

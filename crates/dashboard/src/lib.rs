@@ -16,9 +16,10 @@
 //!
 //! ## Invariants
 //!
-//! - **Binds 127.0.0.1 only**, and answers only requests whose `Host` is `127.0.0.1`,
-//!   `localhost` or `[::1]` (HTTP 403 otherwise), so a web page elsewhere cannot reach it by DNS
-//!   rebinding.
+//! - **Binds 127.0.0.1 only**, and answers only requests with exactly one `Host` header naming
+//!   `127.0.0.1`, `localhost` or `[::1]` (any letter case, any port; HTTP 403 otherwise), so a
+//!   web page elsewhere cannot reach it by DNS rebinding. A request without `Host` (HTTP/1.0
+//!   included) or with several is HTTP 400: every `Host` is checked, not only the first.
 //! - **Computes no control math.** Closed loops, poles, step metrics, loci, margins, critical
 //!   gains, simulations, tuning and the claims all come from `piezogrip-thesis`, `-lti`, `-sim`,
 //!   `-tune` and `-reproduce`; figures are drawn by `piezogrip-plot` (through
@@ -56,7 +57,7 @@
 //! | `GET /api/rlocus.svg` | `gain_max` (0, 1000000] (default max(1500, 1.5 K)), `view` (`dominant` \| `all`) | the root locus against K ∈ [0, gain_max] at this ℓ, the current poles highlighted |
 //! | `GET /api/rlocus` | `gain_max` | `{gains, branches: [[[re, im], …], …], features: {poles, zeros, asymptotes, breakaway, axis_crossings}, current: [[re, im], …]}` |
 //! | `GET /api/margins` | | `{stable, loop_transfer, gain_margin, gain_margin_db, phase_margin, phase_crossover, gain_crossover, phase_crossovers, gain_crossovers, critical_gain, stability_range: {lower, upper}}` — answered for unstable loops too (`stable: false`, margins below 1 / 0°) |
-//! | `GET /api/simulate` | `scenario` (`force-step` \| `impact` \| `open-loop-step` \| `dc-response`, default `force-step`), `gain`, `rate_gain`, `loop`, `controller` (`analog` \| `firmware`), `sample_rate` Hz [100, 50000] (firmware; default 1000), `t_end` (0, 10] s (`dc-response`: dwell per level, (0, 0.5]), `seed`, `voltage` [−15, 15] V (open-loop-step), `gap` [0, 0.05] m (impact) | `{scenario, power_stage, controller, step_time, first_contact_time, summary: {setpoint, peak_force, overshoot, rise_time, settling_time, final_force, impacts, contact_losses, max_motor_current}, dc_curve, trace_rows, options}`; 422 `diverged` |
+//! | `GET /api/simulate` | `scenario` (`force-step` \| `impact` \| `open-loop-step` \| `dc-response`, default `force-step`), `gain`, `rate_gain`, `loop`, `controller` (`analog` \| `firmware`), `sample_rate` Hz [100, 50000] (firmware; default 1000), `t_end` (0, 10] s (`dc-response`: dwell per level, (0, 0.5]), `seed`, `voltage` [−15, 15] V (open-loop-step), `gap` (0, 0.05] m (impact) | `{scenario, power_stage, controller, step_time, first_contact_time, summary: {setpoint, peak_force, overshoot, rise_time, settling_time, final_force, impacts, contact_losses, max_motor_current}, dc_curve, trace_rows, options}`; 422 `diverged` |
 //! | `GET /api/simulate.svg` | as `/api/simulate` | force, drive voltage and motor current against time |
 //! | `GET /api/tune` | `loop`, `plant`, `rate_sensor`, `gain_min`, `gain_max` (default 50, 1200), `rate_gain_min`, `rate_gain_max` (default 0, 80), `max_overshoot` % [0, 100] (default 0), `monotonic` bool, `objective` (`rise_time` \| `settling_time` \| `iae`) | `{best: {gain, rate_gain, rise_time, settling_time, overshoot, iae, monotonic, …}, constraints: [{name, value, limit, active}], evaluations, bounds}`; 422 `infeasible` with the closest point |
 //! | `GET /api/reproduce` | | `{reproduction: <piezogrip_reproduce::Reproduction>, rows: [{id, source, quantity, thesis, model, verdict, note}]}` with display strings in `rows` |
@@ -127,17 +128,37 @@ pub async fn serve(port: u16) -> Result<()> {
 /// Rejects requests addressed to another host name (DNS rebinding), and adds the headers that
 /// keep the page self-contained.
 async fn local_only(request: Request, next: Next) -> Response {
-    if let Some(host) = request.headers().get(header::HOST)
-        && !is_local_host(host)
-    {
-        return (
-            StatusCode::FORBIDDEN,
+    let hosts: Vec<&HeaderValue> = request.headers().get_all(header::HOST).iter().collect();
+    let refuse = |status: StatusCode, error: &str| {
+        (
+            status,
             axum::Json(serde_json::json!({
-                "error": "this dashboard answers only requests to 127.0.0.1, localhost or [::1]",
+                "error": error,
                 "kind": "forbidden_host",
             })),
         )
-            .into_response();
+            .into_response()
+    };
+    match hosts.as_slice() {
+        [] => {
+            return refuse(
+                StatusCode::BAD_REQUEST,
+                "a Host header naming 127.0.0.1, localhost or [::1] is required (HTTP/1.0 too)",
+            );
+        }
+        [one] if is_local_host(one) => {}
+        [_] => {
+            return refuse(
+                StatusCode::FORBIDDEN,
+                "this dashboard answers only requests to 127.0.0.1, localhost or [::1]",
+            );
+        }
+        _ => {
+            return refuse(
+                StatusCode::BAD_REQUEST,
+                "exactly one Host header is accepted; this request has several",
+            );
+        }
     }
     let mut response = next.run(request).await;
     let h = response.headers_mut();
@@ -153,12 +174,28 @@ fn is_local_host(host: &HeaderValue) -> bool {
     let Ok(host) = host.to_str() else {
         return false;
     };
-    let name = if let Some(rest) = host.strip_prefix('[') {
-        rest.split(']').next().map(|h| format!("[{h}]"))
+    // Host names are case-insensitive (RFC 3986 §3.2.2): `LOCALHOST` is `localhost`.
+    let host = host.trim().to_ascii_lowercase();
+    let (name, port) = if let Some(rest) = host.strip_prefix('[') {
+        match rest.split_once(']') {
+            Some((h, after)) => (format!("[{h}]"), after),
+            None => return false,
+        }
     } else {
-        host.split(':').next().map(str::to_string)
+        match host.split_once(':') {
+            Some((h, p)) => (h.to_string(), p),
+            None => (host.clone(), ""),
+        }
     };
-    matches!(name.as_deref(), Some("127.0.0.1" | "localhost" | "[::1]"))
+    let port = port.strip_prefix(':').unwrap_or(port);
+    let port_ok = port.is_empty() || (port.len() <= 5 && port.bytes().all(|b| b.is_ascii_digit()));
+    // `[::1]` is also spelled `[0:0:0:0:0:0:0:1]`; the parsed address decides.
+    let ipv6_loopback = name
+        .strip_prefix('[')
+        .and_then(|n| n.strip_suffix(']'))
+        .and_then(|n| n.parse::<std::net::Ipv6Addr>().ok())
+        .is_some_and(|a| a.is_loopback());
+    port_ok && (matches!(name.as_str(), "127.0.0.1" | "localhost") || ipv6_loopback)
 }
 
 fn page(content_type: &'static str, body: &'static str) -> Response {
@@ -215,6 +252,9 @@ mod tests {
             "localhost:1",
             "[::1]:3000",
             "[::1]",
+            "LOCALHOST",
+            "LocalHost:8080",
+            "[0:0:0:0:0:0:0:1]:80",
         ] {
             assert!(is_local_host(&HeaderValue::from_static(ok)), "{ok}");
         }
@@ -223,6 +263,9 @@ mod tests {
             "127.0.0.1.evil.example",
             "[::2]:80",
             "",
+            "localhost:80:80",
+            "localhost:abc",
+            "[::1",
         ] {
             assert!(!is_local_host(&HeaderValue::from_static(bad)), "{bad}");
         }

@@ -125,6 +125,16 @@ impl Params {
         if !bounds.contains(x) {
             return Err(Error::bad(name, v, "out of range", bounds.expected));
         }
+        // A subnormal such as 1e-320 is inside (0, …] but beyond what the analysis carries
+        // (issue 16: it once hung the worker, and every later request behind it).
+        if piezogrip_lti::representable(x, "value").is_err() {
+            return Err(Error::bad(
+                name,
+                v,
+                "too small to analyse (non-zero magnitudes below 1e-300 are refused)",
+                bounds.expected,
+            ));
+        }
         Ok(x)
     }
 

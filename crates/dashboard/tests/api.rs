@@ -63,7 +63,7 @@ async fn get_with(uri: &str, host: Option<&str>) -> Reply {
 }
 
 async fn get(uri: &str) -> Reply {
-    get_with(uri, None).await
+    get_with(uri, Some("127.0.0.1")).await
 }
 
 /// Parses an SVG and returns the text of its `<text>` elements.
@@ -143,7 +143,12 @@ async fn page_and_assets() {
 #[tokio::test]
 async fn page_has_a_strict_content_security_policy() {
     let response = app()
-        .oneshot(Request::get("/").body(Body::empty()).unwrap())
+        .oneshot(
+            Request::get("/")
+                .header(header::HOST, "127.0.0.1")
+                .body(Body::empty())
+                .unwrap(),
+        )
         .await
         .unwrap();
     let csp = response.headers()[header::CONTENT_SECURITY_POLICY]
@@ -160,6 +165,34 @@ async fn other_host_names_are_refused() {
     assert_eq!(r.status, StatusCode::OK);
     let r = get_with("/", Some("localhost:3000")).await;
     assert_eq!(r.status, StatusCode::OK);
+}
+
+/// Issue 16: `Host: LOCALHOST` was refused; a second `Host` was never checked; a request with
+/// no `Host` (HTTP/1.0) was answered.
+#[tokio::test]
+async fn host_checks_are_case_insensitive_complete_and_required() {
+    let r = get_with("/api/margins", Some("LOCALHOST:8080")).await;
+    assert_eq!(r.status, StatusCode::OK);
+    let r = get_with("/api/margins", None).await;
+    check_error(&r, StatusCode::BAD_REQUEST, "forbidden_host", None);
+    let request = Request::get("/api/margins")
+        .version(axum::http::Version::HTTP_10)
+        .body(Body::empty())
+        .unwrap();
+    let response = app().oneshot(request).await.unwrap();
+    assert_eq!(response.status(), StatusCode::BAD_REQUEST);
+    for (a, b) in [
+        ("127.0.0.1", "attacker.example"),
+        ("127.0.0.1", "127.0.0.1"),
+    ] {
+        let request = Request::get("/api/margins")
+            .header(header::HOST, a)
+            .header(header::HOST, b)
+            .body(Body::empty())
+            .unwrap();
+        let response = app().oneshot(request).await.unwrap();
+        assert_eq!(response.status(), StatusCode::BAD_REQUEST, "{a} + {b}");
+    }
 }
 
 #[tokio::test]
@@ -604,4 +637,36 @@ async fn serve_binds_loopback_and_reports_a_taken_port() {
         }
         other => panic!("expected a bind error, got {other:?}"),
     }
+}
+
+/// Issue 16: `/api/step?gain=1e-320` hung a worker (and every later `/api/tune` behind it); a
+/// documented range's end (`gap=0`) must work.
+#[tokio::test]
+async fn subnormal_gain_is_refused_and_the_server_keeps_answering() {
+    for uri in [
+        "/api/step?gain=1e-320",
+        "/api/margins?gain=5e-324",
+        "/api/rlocus?gain_max=1e-320",
+    ] {
+        let r = get(uri).await;
+        check_error(&r, StatusCode::BAD_REQUEST, "bad_parameter", None);
+    }
+    let r = get("/api/margins").await;
+    assert_eq!(r.status, StatusCode::OK);
+}
+
+/// `gap=0` was documented ([0, 0.05] m) but failed inside the simulator (422): the documented
+/// range is now the simulator's, its ends work and 0 is a 400 naming the range.
+#[tokio::test]
+async fn documented_gap_range_works_at_its_ends() {
+    for gap in ["0.05", "1e-6"] {
+        let r = get(&format!(
+            "/api/simulate?scenario=impact&gap={gap}&t_end=0.2"
+        ))
+        .await;
+        assert_eq!(r.status, StatusCode::OK, "gap {gap}: {}", r.text());
+    }
+    let r = get("/api/simulate?scenario=impact&gap=0&t_end=0.2").await;
+    let v = check_error(&r, StatusCode::BAD_REQUEST, "bad_parameter", Some("gap"));
+    assert!(v["expected"].as_str().unwrap().contains("(0, 0.05]"), "{v}");
 }
