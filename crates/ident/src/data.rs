@@ -753,10 +753,20 @@ pub fn parse_csv(text: &str, opts: &CsvOptions) -> Result<Record> {
                     .iter()
                     .all(|(_, e)| matches!(e, Error::BadNumber { .. }));
             if units_row {
+                // A row naming at least one known unit is a units row, and then every selected
+                // column's entry must be known; a row naming none (a second title line) is
+                // skipped as before.
+                let units_row = selected.iter().flatten().any(|sel| {
+                    fields
+                        .get(sel.index)
+                        .is_some_and(|f| unit_scale(f).is_some())
+                });
                 for (slot, sel) in selected.iter_mut().enumerate() {
                     let Some(sel) = sel else { continue };
-                    let Some(field) = fields.get(sel.index).filter(|f| !f.trim().is_empty())
-                    else {
+                    if !units_row {
+                        break;
+                    }
+                    let Some(field) = fields.get(sel.index).filter(|f| !f.trim().is_empty()) else {
                         continue;
                     };
                     match unit_scale(field) {

@@ -81,8 +81,8 @@ pub mod synth;
 pub mod thesis;
 
 pub use data::{
-    Column, ColumnNames, CsvOptions, DecimalSeparator, Delimiter, Record, Scales, parse_csv,
-    KNOWN_UNITS, MAX_RECORD_BYTES, read_csv, read_csv_limited, unit_scale,
+    Column, ColumnNames, CsvOptions, DecimalSeparator, Delimiter, KNOWN_UNITS, MAX_RECORD_BYTES,
+    Record, Scales, parse_csv, read_csv, read_csv_limited, unit_scale,
 };
 pub use error::{Error, Result};
 pub use model::{PlantModel, critical_gain};

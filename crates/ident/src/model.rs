@@ -210,20 +210,16 @@ pub(crate) fn critical_gain_unit(a: &[f64], b: &[f64]) -> Option<(f64, Vec<f64>)
         let v = f(w);
         if v == 0.0 || (v > 0.0) != (prev.1 > 0.0) {
             // Bisection on ln ω, then the value there.
-            let (mut x0, mut x1) = (prev.0.ln(), w.ln());
+            // (The shared bounded bisection; `w` is on the side where the sign test holds.)
+            use piezogrip_lti::search::{Scale, Steps, bisect};
             let up = v > prev.1;
-            for _ in 0..100 {
-                let m = 0.5 * (x0 + x1);
-                if (f(m.exp()) > 0.0) == up {
-                    x1 = m;
-                } else {
-                    x0 = m;
-                }
-                if x1 - x0 < 1e-15 {
-                    break;
-                }
-            }
-            let wc = (0.5 * (x0 + x1)).exp();
+            let Ok(br) = bisect(w, prev.0, Scale::Log, Steps::fixed(100), |x| {
+                Ok::<_, piezogrip_lti::Error>((f(x) > 0.0) == up)
+            }) else {
+                prev = (w, v);
+                continue;
+            };
+            let wc = br.mid(Scale::Log);
             let lk = ln_k(wc);
             if best.is_none_or(|b| lk < b.1) {
                 best = Some((wc, lk));

@@ -140,6 +140,11 @@ pub struct PlantStdErrors {
     pub poles: Vec<Option<f64>>,
     /// Of each record's fitted offset (V).
     pub offsets: Vec<Option<f64>>,
+    /// Of the model's critical gain `K_c` (V/V), by the delta method through the closed-form
+    /// gradient of `ln K_c` in the fitted log-parameters (0 when `K_c` was imposed; `None` for
+    /// [`Method::Thesis`], without a finite `K_c`, or without a covariance). `K_c ± 2σ` is the
+    /// interval a caller should warn against when it needs `K_c` to a tolerance.
+    pub critical_gain: Option<f64>,
 }
 
 /// What was fitted on one record.
@@ -672,6 +677,7 @@ pub fn fit_plant(records: &[StepRecord], opts: &PlantFitOptions) -> Result<Plant
                     zeros: vec![None; nz],
                     poles: vec![None; np],
                     offsets: vec![None; records.len()],
+                    critical_gain: None,
                 };
                 (model, offsets, std, None)
             }
@@ -740,9 +746,30 @@ fn natural(problem: &Problem, cov: Option<DMatrix<f64>>) -> (PlantModel, PlantSt
     let mut pb: Vec<(f64, Option<f64>)> = (0..nb)
         .map(|j| (b[j], sd(base + nz + j).map(|s| s * b[j])))
         .collect();
+    // ln K_c = ln K_c,unit(a, b) − ln k (k free) or imposed (σ = 0).
+    let critical_gain_sd = match problem.target {
+        Some(_) => cov.as_ref().map(|_| 0.0),
+        None => cov.as_ref().and_then(|c| {
+            let (kc_unit, g) = critical_gain_unit(a, b)?;
+            let kc = kc_unit / k;
+            let mut grad = vec![0.0; c.nrows()];
+            grad[0] = -1.0;
+            for i in 0..nz + nb {
+                *grad.get_mut(base + i)? = *g.get(i)?;
+            }
+            let mut v = 0.0;
+            for (i, gi) in grad.iter().enumerate() {
+                for (j, gj) in grad.iter().enumerate() {
+                    v += gi * c[(i, j)] * gj;
+                }
+            }
+            (v >= 0.0 && kc.is_finite()).then(|| v.sqrt() * kc.abs())
+        }),
+    };
     za.sort_by(|x, y| x.0.total_cmp(&y.0));
     pb.sort_by(|x, y| x.0.total_cmp(&y.0));
     let std = PlantStdErrors {
+        critical_gain: critical_gain_sd,
         gain: gain_sd,
         zeros: za.iter().map(|z| z.1).collect(),
         poles: std::iter::once(Some(0.0))

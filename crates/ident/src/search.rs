@@ -3,61 +3,39 @@
 
 use nalgebra::{DMatrix, DVector};
 
-/// Minimises `f` over `[lo, hi]` (both > 0): `n` log-spaced grid points, then golden-section
-/// search on `ln x` between the neighbours of the best point, to a relative width of 1e-6.
-/// Returns `(x, f(x))`. Non-finite values of `f` count as +∞.
+/// Minimises `f` over `[lo, hi]` (both > 0): `n` log-spaced grid points, then the shared
+/// golden-section search ([`piezogrip_lti::search::golden`]) on `ln x` between the neighbours of
+/// the best point, to a width of 1e-6 in `ln x` (bounded at 200 iterations). Returns
+/// `(x, f(x))`. Non-finite values of `f` count as +∞.
 pub(crate) fn minimize_log(
     mut f: impl FnMut(f64) -> f64,
     lo: f64,
     hi: f64,
     n: usize,
 ) -> (f64, f64) {
-    let (l0, l1) = (lo.ln(), hi.ln());
+    use piezogrip_lti::search::{Scale, Steps, golden, grid};
     let n = n.max(3);
-    let x_at = |i: usize| (l0 + (l1 - l0) * i as f64 / (n - 1) as f64).exp();
+    let xs = grid(lo, hi, n, Scale::Log);
     let mut g = |x: f64| {
         let v = f(x);
         if v.is_finite() { v } else { f64::INFINITY }
     };
     let mut best = (0, f64::INFINITY);
-    for i in 0..n {
-        let v = g(x_at(i));
+    for (i, &x) in xs.iter().enumerate() {
+        let v = g(x);
         if v < best.1 {
             best = (i, v);
         }
     }
-    let (mut a, mut b) = (
-        x_at(best.0.saturating_sub(1)).ln(),
-        x_at((best.0 + 1).min(n - 1)).ln(),
+    let (a, b) = (
+        xs[best.0.saturating_sub(1)],
+        xs[(best.0 + 1).min(xs.len() - 1)],
     );
-    let r = 0.5 * (5f64.sqrt() - 1.0);
-    let mut c = b - r * (b - a);
-    let mut d = a + r * (b - a);
-    let (mut fc, mut fd) = (g(c.exp()), g(d.exp()));
-    while (b - a).abs() > 1e-6 {
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - r * (b - a);
-            fc = g(c.exp());
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + r * (b - a);
-            fd = g(d.exp());
-        }
-    }
-    let (xm, fm) = if fc < fd {
-        (c.exp(), fc)
-    } else {
-        (d.exp(), fd)
-    };
-    if fm <= best.1 {
-        (xm, fm)
-    } else {
-        (x_at(best.0), best.1)
+    match golden(a, b, Scale::Log, Steps::to_tolerance(1e-6, 200), |x| {
+        Ok::<_, piezogrip_lti::Error>(g(x))
+    }) {
+        Ok(m) if m.value <= best.1 => (m.x, m.value),
+        _ => (xs[best.0], best.1),
     }
 }
 

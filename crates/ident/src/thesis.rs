@@ -270,16 +270,9 @@ pub(crate) fn procedure(stack: &Stack, critical_gain: Option<f64>) -> Result<The
                     ),
                 ));
             };
-            let (mut l, mut h) = (l.ln(), h.ln());
-            while h - l > 1e-12 {
-                let mid = 0.5 * (l + h);
-                if stable(mid.exp())? {
-                    h = mid;
-                } else {
-                    l = mid;
-                }
-            }
-            (0.5 * (l + h)).exp()
+            // The shared bounded bisection, on ln p₃ (stable side at h).
+            use piezogrip_lti::search::{Scale, Steps, bisect};
+            bisect(h, l, Scale::Log, Steps::to_tolerance(1e-12, 200), &stable)?.mid(Scale::Log)
         }
     };
     let last_pole = separate(last_pole, &g3m.b);

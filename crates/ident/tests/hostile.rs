@@ -8,7 +8,14 @@ fn csv(header: &str) -> String {
     let mut s = format!("{header}\n");
     for k in 0..40 {
         let t = k as f64;
-        s.push_str(&format!("{t},{}\n", if k < 10 { 0.0 } else { 1.0 - (-(t - 10.0) / 5.0).exp() }));
+        s.push_str(&format!(
+            "{t},{}\n",
+            if k < 10 {
+                0.0
+            } else {
+                1.0 - (-(t - 10.0) / 5.0).exp()
+            }
+        ));
     }
     s
 }
@@ -16,16 +23,25 @@ fn csv(header: &str) -> String {
 #[test]
 fn unknown_header_units_are_errors_listing_the_known_ones() {
     for unit in ["mS", "furlong", "min"] {
-        let e = parse_csv(&csv(&format!("time ({unit}),force (V)")), &CsvOptions::default())
-            .unwrap_err();
+        let e = parse_csv(
+            &csv(&format!("time ({unit}),force (V)")),
+            &CsvOptions::default(),
+        )
+        .unwrap_err();
         let msg = e.to_string();
         assert!(matches!(e, Error::UnknownUnit { .. }), "{unit}: {msg}");
-        assert!(msg.contains(unit) && msg.contains("msec") && msg.contains("mV"), "{msg}");
+        assert!(
+            msg.contains(unit) && msg.contains("msec") && msg.contains("mV"),
+            "{msg}"
+        );
     }
     // Known spellings scale the column; the independent check is the factor itself.
     for (unit, f) in [("msec", 1e-3), ("Sec", 1.0), ("ms", 1e-3), ("us", 1e-6)] {
-        let r = parse_csv(&csv(&format!("time ({unit}),force (V)")), &CsvOptions::default())
-            .unwrap();
+        let r = parse_csv(
+            &csv(&format!("time ({unit}),force (V)")),
+            &CsvOptions::default(),
+        )
+        .unwrap();
         assert_eq!(r.time[3], 3.0 * f, "{unit}");
     }
     // A units row with an unknown unit is refused too.

@@ -413,3 +413,25 @@ fn warnings_when_the_data_do_not_excite_the_model() {
         Err(e) => panic!("a noisy record should fit with a warning, not fail: {e}"),
     }
 }
+
+/// Issue 16: on a held-out plant at 40 dB the identified critical gain was 6.7 % off with no
+/// warning. The fit now states `K_c`'s standard error (delta method through the covariance); the
+/// interval `K_c ± 3σ` must cover the true critical gain (lti's Routh–Hurwitz on the true
+/// model, independent of the fit) on every seed, and σ must be an honest, non-zero number.
+#[test]
+fn critical_gain_interval_covers_the_truth_at_40_db() {
+    let truth = PlantModel::thesis();
+    let kc = eq3_critical_gain();
+    for seed in 0..4 {
+        let rec = record(&truth, opts(1e-4, Some(40.0), 100 + seed));
+        let r = fit_plant(&[rec], &PlantFitOptions::default()).unwrap();
+        let got = r.summary.critical_gain.unwrap();
+        let sd = r.summary.std_errors.critical_gain.unwrap();
+        assert!(sd > 0.0 && sd.is_finite(), "seed {seed}: σ = {sd}");
+        assert!(
+            (got - kc).abs() <= 3.0 * sd,
+            "seed {seed}: K_c = {got} ± {sd}, truth {kc} ({:.1} σ)",
+            (got - kc).abs() / sd
+        );
+    }
+}
