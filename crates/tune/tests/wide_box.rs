@@ -53,7 +53,9 @@ fn wide_box_finds_what_brute_force_finds() {
 fn extreme_box_is_answered_as_well_or_refused() {
     let narrow = tune_linear(&with_box((1.0, 1e6))).unwrap().best;
     // 1e308 itself is beyond the accepted magnitude: refused with the range.
-    let e = tune_linear(&with_box((1.0, 1e308))).unwrap_err().to_string();
+    let e = tune_linear(&with_box((1.0, 1e308)))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("1e300"), "{e}");
     match tune_linear(&with_box((1.0, 1e300))) {
         Ok(o) => assert!(
