@@ -415,3 +415,25 @@ fn heavy_runs_are_refused_with_their_cost_before_any_work() {
     }
     assert!(!out.exists());
 }
+
+#[test]
+fn figures_for_a_plant_without_them_names_what_is_missing_and_writes_the_rest() {
+    // 1/(s−1) has one pole: Fig. 19's two-pole reading does not exist for it (it used to panic).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("figs");
+    let o = run(&[
+        "figures",
+        "--plant",
+        "1/(s-1)",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("fig19") && err.contains("not available"),
+        "{err}"
+    );
+    assert!(!out.join("fig19.svg").exists());
+    assert!(out.join("fig20.svg").exists());
+}

@@ -135,8 +135,8 @@ pub fn figures_cmd(a: FiguresArgs) -> Result<()> {
     let opts = options(&a.models)?;
     check_dir(&a.out)?;
     let pb = progress(8, "computing figures");
-    let set = figure_set(&opts, &|done, _| pb.set_position(done as u64))
-        .map_err(failure("figures"))?;
+    let set =
+        figure_set(&opts, &|done, _| pb.set_position(done as u64)).map_err(failure("figures"))?;
     pb.finish_and_clear();
     let figs = set.figures;
     // A figure that cannot be computed or drawn for these models is named with its reason; the

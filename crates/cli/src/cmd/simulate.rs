@@ -76,7 +76,10 @@ fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
     use piezogrip_firmware::units::Seconds;
     let hz = sample_rate(a.sample_rate, &apparatus)?;
     let mut opts = piezogrip_sim::sil::GraspOptions {
-        target: finite("--target", a.target.unwrap_or(piezogrip_thesis::STEP_FORCE.1))?,
+        target: finite(
+            "--target",
+            a.target.unwrap_or(piezogrip_thesis::STEP_FORCE.1),
+        )?,
         seed: a.seed,
         ..Default::default()
     };
