@@ -157,6 +157,11 @@ pub enum ScenarioFlag {
     Impact,
     /// The firmware's grasp sequencer from wide open to release.
     Grasp,
+    /// Beyond the thesis (§5.2.2): grasp an object, lift it, hold it, put it down, with the
+    /// film's shear channel and the firmware's slip detector and reflex.
+    Lift,
+    /// Beyond the thesis: lifted, then a tangential pull rising until the object slips.
+    Pull,
 }
 
 impl ScenarioFlag {
@@ -168,15 +173,17 @@ impl ScenarioFlag {
             ScenarioFlag::OpenLoopStep => Some(Scenario::OpenLoopStep),
             ScenarioFlag::ForceStep => Some(Scenario::ForceStep),
             ScenarioFlag::Impact => Some(Scenario::Impact),
-            ScenarioFlag::Grasp => None,
+            ScenarioFlag::Grasp | ScenarioFlag::Lift | ScenarioFlag::Pull => None,
         }
     }
 
     /// The CLI name.
     pub fn name(self) -> &'static str {
-        match self.scenario() {
-            Some(s) => s.name(),
-            None => "grasp",
+        match self {
+            ScenarioFlag::Grasp => "grasp",
+            ScenarioFlag::Lift => "lift",
+            ScenarioFlag::Pull => "pull",
+            other => other.scenario().map_or("?", |s| s.name()),
         }
     }
 }
@@ -242,12 +249,33 @@ pub struct SimulateArgs {
     /// Run even when the estimated memory or time passes the limits (2 GiB, 10 min).
     #[arg(long)]
     pub allow_large: bool,
+    /// Lift and pull only: the object's mass (kg). Default 0.2.
+    #[arg(long, value_name = "KG", allow_hyphen_values = true)]
+    pub mass: Option<f64>,
+    /// Lift and pull only: the pads' static friction coefficient μ_s (μ_k = 0.75 μ_s). Default 0.8.
+    #[arg(long, value_name = "MU", allow_hyphen_values = true)]
+    pub friction: Option<f64>,
+    /// Lift and pull only: the firmware's slip detector and reflex.
+    #[arg(long, value_enum, value_name = "on|off")]
+    pub slip_detection: Option<OnOff>,
+    /// Pull only: the tangential pull's rate (N/s), from 0.8 s up to its peak. Default 2.
+    #[arg(long, value_name = "N_PER_S", allow_hyphen_values = true)]
+    pub pull_rate: Option<f64>,
     /// Output.
     #[command(flatten)]
     pub output: OutputArgs,
     /// Plot output.
     #[command(flatten)]
     pub plot: PlotArgs,
+}
+
+/// `on` or `off`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OnOff {
+    /// Enabled.
+    On,
+    /// Disabled.
+    Off,
 }
 
 /// The `--apparatus FILE` flag, shared by every command that runs the simulated apparatus.

@@ -326,7 +326,7 @@ fn messages_name_what_the_user_typed() {
         ),
         (
             &["simulate", "--scenario", "impact", "--target", "1"],
-            "--target applies to --scenario grasp only",
+            "--target applies to --scenario grasp or lift or pull only",
         ),
         (
             &[

@@ -259,6 +259,87 @@ pub fn digital(a: DigitalArgs) -> Result<()> {
     Sink::new(a.output.out, a.output.force).emit(&text)
 }
 
+/// `simulate --scenario lift|pull`: the slip scenarios of §5.2.2 (see `piezogrip_sim::slip`).
+fn slip_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
+    use piezogrip_sim::slip::{SlipOptions, run_slip};
+    let base = SlipOptions::default();
+    let mass = finite("--mass", a.mass.unwrap_or(base.mass))?;
+    let mu = finite("--friction", a.friction.unwrap_or(base.static_friction))?;
+    let grip = finite("--target", a.target.unwrap_or(base.grip))?;
+    let detection = a.slip_detection != Some(crate::args::OnOff::Off);
+    let mut opts = if a.scenario == crate::args::ScenarioFlag::Pull {
+        let rate = finite("--pull-rate", a.pull_rate.unwrap_or(2.0))?;
+        if rate <= 0.0 {
+            return Err(crate::error::usage_msg(format!(
+                "--pull-rate {}: expected a rate > 0 N/s",
+                crate::args::num(rate)
+            )));
+        }
+        // The pull rises from 0.8 s to the end of the run (1.8 s).
+        SlipOptions::pull(mass, mu, grip, rate, rate, detection, a.seed)
+    } else {
+        SlipOptions::lift(mass, mu, grip, detection, a.seed)
+    };
+    if let Some(k) = a.gain {
+        opts.controller.gain = finite("--gain", k)? as f32;
+    }
+    if let Some(l) = a.rate_gain {
+        opts.controller.rate_gain = finite("--rate-gain", l)? as f32;
+    }
+    let run = run_slip(&apparatus, &opts, false).map_err(sim_error)?;
+    let m = &run.summary;
+    let text = match a.output.format {
+        Format::Json | Format::Csv => json(m)?,
+        Format::Text => {
+            let ms = |v: Option<f64>| v.map_or("—".into(), |x| format!("{:.2} ms", x * 1e3));
+            let at = |v: Option<f64>| v.map_or("never".into(), |x| format!("{x:.4} s"));
+            let mut t = format!(
+                "Scenario {} — object {} kg, μ_s {}, grip {} N, slip detection {}\n",
+                a.scenario.name(),
+                crate::args::num(m.mass),
+                crate::args::num(m.static_friction),
+                crate::args::num(m.grip),
+                if m.detection { "on" } else { "off" }
+            );
+            t.push_str(&format!(
+                "incipient slip        {}\n",
+                at(m.incipient_onset)
+            ));
+            t.push_str(&format!("gross slip            {}\n", at(m.gross_onset)));
+            t.push_str(&format!(
+                "detected              {} (latency {} from gross onset, {} from incipient)\n",
+                at(m.detector.and_then(|d| d.detected_at)),
+                ms(m.latency_gross),
+                ms(m.latency_incipient)
+            ));
+            t.push_str(&format!(
+                "false alarms          {}\n",
+                m.detector.map_or(0, |d| d.false_alarms)
+            ));
+            t.push_str(&format!(
+                "slip distance         {}\n",
+                m.slip_distance
+                    .map_or("—".into(), |d| format!("{:.3} mm", d * 1e3))
+            ));
+            t.push_str(&format!(
+                "least holding force   {}\n",
+                m.least_holding_force
+                    .map_or("—".into(), |f| format!("{f:.3} N"))
+            ));
+            t.push_str(&format!(
+                "reflex                {} slip(s), {:.3} N extra\n",
+                m.slip_count, m.extra_force
+            ));
+            t.push_str(&format!(
+                "object                {}\n",
+                if m.dropped { "DROPPED" } else { "held" }
+            ));
+            t
+        }
+    };
+    Sink::new(a.output.out, a.output.force).emit(&text)
+}
+
 /// Refuses a run whose trace or duration would be out of proportion (see [`crate::cost`]).
 fn check_cost(a: &SimulateArgs, apparatus: &Apparatus) -> Result<()> {
     let Some(t) = a.t_end else {
@@ -294,13 +375,25 @@ fn check_cost(a: &SimulateArgs, apparatus: &Apparatus) -> Result<()> {
 /// Refuses a flag the chosen scenario would silently ignore.
 fn check_scenario_flags(a: &SimulateArgs) -> Result<()> {
     use crate::args::ScenarioFlag as S;
-    let given: [(&str, bool, &[S]); 8] = [
+    let given: [(&str, bool, &[S]); 12] = [
         ("--volts", a.volts.is_some(), &[S::OpenLoopStep]),
         ("--gap", a.gap.is_some(), &[S::Impact, S::Grasp]),
         ("--setpoint", a.setpoint.is_some(), &[S::Impact]),
         ("--reference", a.reference.is_some(), &[S::ForceStep]),
         ("--ramp", a.ramp.is_some(), &[S::ForceStep]),
-        ("--target", a.target.is_some(), &[S::Grasp]),
+        (
+            "--target",
+            a.target.is_some(),
+            &[S::Grasp, S::Lift, S::Pull],
+        ),
+        ("--mass", a.mass.is_some(), &[S::Lift, S::Pull]),
+        ("--friction", a.friction.is_some(), &[S::Lift, S::Pull]),
+        (
+            "--slip-detection",
+            a.slip_detection.is_some(),
+            &[S::Lift, S::Pull],
+        ),
+        ("--pull-rate", a.pull_rate.is_some(), &[S::Pull]),
         (
             "--power-stage",
             a.power_stage.is_some(),
@@ -330,7 +423,12 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     check_scenario_flags(&a)?;
     check_cost(&a, &apparatus)?;
     let Some(scenario) = a.scenario.scenario() else {
-        return grasp_cmd(a, apparatus);
+        return match a.scenario {
+            crate::args::ScenarioFlag::Lift | crate::args::ScenarioFlag::Pull => {
+                slip_cmd(a, apparatus)
+            }
+            _ => grasp_cmd(a, apparatus),
+        };
     };
     let opt = |flag: &str, v: Option<f64>| -> Result<Option<f64>> {
         v.map(|x| finite(flag, x)).transpose()
