@@ -133,6 +133,13 @@ pub struct PvdfConfig {
     /// A reading within this distance of a rail means the channel is shorted to a supply, V.
     /// Default 10 mV.
     pub rail_margin: Volts<f32>,
+    /// The conditioned rate signal is limited to ±this, V, > 0, finite (a large value turns the
+    /// limit off), inside the high-pass so that a spike leaves no tail ([`HighPass::update_limited`]).
+    /// Default 0.05 V: 19× the peak of the Fig. 29 impact (2.6 mV; on the R(s) scale of eq. (4)
+    /// about 4,000 N/s). A larger signal is not the normal force's rate: a slipping contact rings
+    /// the film in shear at volts (§5.2.2), and fed to the law that ringing opened the jaws on the
+    /// object. Drift slower than 30 mV/s (30 mV/s × the 1.6 s time constant) is not affected.
+    pub rate_limit: Volts<f32>,
 }
 
 impl Default for PvdfConfig {
@@ -145,6 +152,7 @@ impl Default for PvdfConfig {
             rail_low: Volts(-10.0),
             rail_high: Volts(10.0),
             rail_margin: Volts(0.01),
+            rate_limit: Volts(0.05),
         }
     }
 }
@@ -160,6 +168,7 @@ impl PvdfConfig {
             validate_corner("pvdf.lowpass", f, sample_period)?;
         }
         validate_corner("pvdf.highpass", self.highpass, sample_period)?;
+        positive("pvdf.rate_limit", self.rate_limit.0)?;
         validate_rails(
             "pvdf.rail_low",
             "pvdf.rail_high",
@@ -340,6 +349,32 @@ impl HighPass {
         self.y
     }
 
+    /// [`Self::update`] with the output limited to ±`limit`, the state following the limited
+    /// signal: the input is clamped to within `limit` of the baseline the filter has removed so
+    /// far (x₋₁ − y₋₁), so a spike passes only `limit` of itself and leaves no tail, a ringing
+    /// stays zero-mean, and a slow drift goes through as before. Below the limit the result is
+    /// bit for bit [`Self::update`]'s.
+    #[inline]
+    pub fn update_limited(&mut self, x: f32, limit: f32) -> f32 {
+        if self.primed {
+            let baseline = self.x_prev - self.y;
+            let x = if (x - baseline).abs() <= limit {
+                x
+            } else if x > baseline {
+                baseline + limit
+            } else {
+                baseline - limit
+            };
+            self.y = self.a * (self.y + (x - self.x_prev));
+            self.x_prev = x;
+        } else {
+            self.y = 0.0;
+            self.primed = true;
+            self.x_prev = x;
+        }
+        self.y
+    }
+
     /// Forgets the state; the next sample primes it again.
     pub fn reset(&mut self) {
         self.primed = false;
@@ -447,6 +482,7 @@ pub struct Conditioner {
     // PVDF.
     pvdf_offset: f32,
     pvdf_gain: f32,
+    pvdf_rate_limit: f32,
     pvdf_low: f32,
     pvdf_high: f32,
     pvdf_low_rail: f32,
@@ -483,6 +519,7 @@ impl Conditioner {
             last_derivative: 0.0,
             pvdf_offset: pvdf.offset.0,
             pvdf_gain: pvdf.gain,
+            pvdf_rate_limit: pvdf.rate_limit.0,
             pvdf_low: pvdf.rail_low.0,
             pvdf_high: pvdf.rail_high.0,
             pvdf_low_rail: pvdf.rail_low.0 + pvdf.rail_margin.0,
@@ -525,7 +562,8 @@ impl Conditioner {
                         Some(lp) => lp.update(scaled),
                         None => scaled,
                     };
-                    self.pvdf_highpass.update(smoothed)
+                    self.pvdf_highpass
+                        .update_limited(smoothed, self.pvdf_rate_limit)
                 } else {
                     scaled
                 };
@@ -705,6 +743,51 @@ mod tests {
         // A 1 mV rise of the reading: (1.701 − 1.70)·2 = 2 mV, times a = 0.99937 → 1.99874 mV.
         let s = c.update(Volts(2.5), Some(Volts(1.701)));
         assert!(close(s.pvdf_rate.unwrap(), 1.99874e-3, 2e-6));
+    }
+
+    #[test]
+    fn film_readings_beyond_the_rate_limit_are_clamped_before_the_high_pass() {
+        let mut c =
+            Conditioner::try_new(&GaugeConfig::default(), &PvdfConfig::default(), None, T).unwrap();
+        c.update(Volts(2.5), Some(Volts(0.0)));
+        // A 5 V shear ring: the high-pass y = a·(y₋₁ + Δx), a = exp(−2π·0.1·T) = 0.99937, passes
+        // Δx = 0.05 V (the default limit), not 5 V.
+        let a = (-2.0 * core::f32::consts::PI * 0.1 * 1e-3f32).exp();
+        let s = c.update(Volts(2.5), Some(Volts(5.0)));
+        assert!(
+            close(s.pvdf_rate.unwrap(), a * 0.05, 1e-7),
+            "{:?}",
+            s.pvdf_rate
+        );
+        // Back to rest: Δx = −0.05 V, the tail a·(a·0.05 − 0.05) = −3·10⁻⁵ V, where the unclamped
+        // spike would leave a·(a·5 − 5) = −3 mV decaying over 1.6 s.
+        let s = c.update(Volts(2.5), Some(Volts(0.0)));
+        assert!(close(s.pvdf_rate.unwrap(), a * (a * 0.05 - 0.05), 1e-8));
+        // A drift of 10 mV/s (10 µV per sample) for 1 s goes through as the plain high-pass's ramp
+        // response a·Δx·(1 − aⁿ)/(1 − a) = 8.4 mV.
+        let mut y = 0.0;
+        for k in 1..=1000 {
+            y = c
+                .update(Volts(2.5), Some(Volts(k as f32 * 1e-5)))
+                .pvdf_rate
+                .unwrap();
+        }
+        let steady = a * 1e-5 / (1.0 - a) * (1.0 - a.powi(1000));
+        assert!(close(y, steady, 5e-3 * steady), "{y} vs {steady}");
+        // A ±5 V ring stays within ±0.05 V and zero-mean (no rectified offset to drive the law).
+        let mut sum = 0.0;
+        for k in 0..1000 {
+            let v = if k % 2 == 0 { 5.0 } else { -5.0 };
+            let r = c.update(Volts(2.5), Some(Volts(v))).pvdf_rate.unwrap();
+            assert!(r.abs() <= 0.0501, "{r}");
+            sum += r;
+        }
+        assert!((sum / 1000.0).abs() < 1e-3, "mean {}", sum / 1000.0);
+        let p = PvdfConfig {
+            rate_limit: Volts(0.0),
+            ..PvdfConfig::default()
+        };
+        assert_eq!(p.validate(T), Err(Error::NonPositive("pvdf.rate_limit")));
     }
 
     #[test]

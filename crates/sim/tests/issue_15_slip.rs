@@ -14,8 +14,9 @@
 //!   median ≤ 2 mm;
 //! - 0 false alarms (a detection with no element sliding in the preceding 50 ms) in 10 simulated
 //!   minutes of no-slip operation — 60 grasps (contact impacts), 420 setpoint steps, PWM pickup;
-//! - without the reflex the under-gripped objects are dropped; with it at most 5 % are (10 of
-//!   200 at the time of writing: heavy lifts whose load outruns the force loop — open);
+//! - without the reflex the under-gripped objects are dropped; with it none is (the film's shear
+//!   ringing is clamped out of the law's rate input, `PvdfConfig::rate_limit`: before that clamp
+//!   it opened the jaws on 10 of 200);
 //! - the least grip force that held never beats Coulomb: `N ≥ W / (2 μ_s)`.
 
 use piezogrip_plant::Apparatus;
@@ -56,7 +57,7 @@ fn issue_15_slip_evidence() {
 
     // With the reflex: few drops and the slip distance is small.
     let dropped_on = e.with_reflex.iter().filter(|s| s.dropped).count();
-    assert!(dropped_on <= 10, "{dropped_on} dropped with the reflex");
+    assert_eq!(dropped_on, 0, "dropped with the reflex");
     assert!(dropped_on * 10 < dropped_off);
     let mut dist: Vec<f64> = e
         .with_reflex
