@@ -6,9 +6,17 @@
 //! [`Command::Sample`] in processor-in-the-loop mode, a board with ADCs from its sample-timer
 //! interrupt. A [`Meter`] brackets the firmware's `update` alone, so that its cost can be read
 //! back ([`Command::Budget`]).
+//!
+//! **Link-loss watchdog.** Armed by [`Command::Watchdog`] (off by default): every command is a
+//! heartbeat, stamped with the time of the last sample (the device's only clock); a sample more
+//! than the timeout after the last heartbeat stops the motor before the firmware's update
+//! (latching [`Fault::External`], so the output is off from that sample on) and sets
+//! `link_lost` in the [`DeviceStatus`] until [`Command::ResetFault`]. A host that dies mid-grasp
+//! thus leaves the jaws stopped within one timeout plus one sample period.
 
 use crate::message::{
-    Command, CommandKind, DriveOut, LinkError, Mode, Refusal, Reply, Sample, Setup, Telemetry,
+    Command, CommandKind, DeviceStatus, DriveOut, LinkError, Mode, Refusal, Reply, Sample, Setup,
+    Telemetry,
 };
 use piezogrip_firmware::units::{Newtons, Volts};
 use piezogrip_firmware::{
@@ -55,6 +63,15 @@ pub struct Device {
     ticks: u64,
     min: u32,
     max: u32,
+    /// Time of the last sample, µs.
+    now_us: u64,
+    /// Sample time of the last command, µs.
+    heard_us: u64,
+    /// Watchdog timeout, µs; 0 disarmed.
+    watchdog_us: u32,
+    link_lost: bool,
+    /// Conditioned force of the last sample, N.
+    last_force: f32,
 }
 
 impl Default for Device {
@@ -80,6 +97,11 @@ impl Device {
             ticks: 0,
             min: u32::MAX,
             max: 0,
+            now_us: 0,
+            heard_us: 0,
+            watchdog_us: 0,
+            link_lost: false,
+            last_force: 0.0,
         }
     }
 
@@ -98,7 +120,21 @@ impl Device {
     /// Carries out one command.
     pub fn command<M: Meter>(&mut self, cmd: Command, meter: &mut M) -> Replies {
         let kind = cmd.kind();
+        self.heard_us = self.now_us;
         let reply = match cmd {
+            Command::Watchdog { timeout_us } => {
+                self.watchdog_us = timeout_us;
+                Ok(())
+            }
+            Command::Status => return (Reply::Status(self.status()), None),
+            Command::Stop => {
+                if matches!(self.core, Core::Unconfigured) {
+                    Err(Refusal::NotConfigured)
+                } else {
+                    self.stop();
+                    Ok(())
+                }
+            }
             Command::Configure(setup) => self.configure(&setup),
             Command::TelemetryRate { every } => {
                 self.telemetry_every = every;
@@ -225,6 +261,7 @@ impl Device {
                 None => Err(Refusal::Invalid(10)),
             },
             (core, C::ResetFault) => {
+                self.link_lost = false;
                 match core {
                     Core::Grasp(g) => g.reset(),
                     Core::Force(c) => c.reset(),
@@ -233,7 +270,16 @@ impl Device {
                 Ok(())
             }
             // Handled in `command`.
-            (_, C::Configure(_) | C::TelemetryRate { .. } | C::Budget | C::Sample(_)) => Ok(()),
+            (
+                _,
+                C::Configure(_)
+                | C::TelemetryRate { .. }
+                | C::Budget
+                | C::Sample(_)
+                | C::Watchdog { .. }
+                | C::Status
+                | C::Stop,
+            ) => Ok(()),
         }
     }
 
@@ -241,6 +287,13 @@ impl Device {
     /// telemetry when due.
     pub fn sample<M: Meter>(&mut self, s: Sample, meter: &mut M) -> Replies {
         let readings = Readings::new(Volts(s.strain_gauge), s.pvdf.map(Volts), s.now_us);
+        self.now_us = s.now_us;
+        if self.watchdog_us > 0
+            && !self.link_lost
+            && s.now_us.saturating_sub(self.heard_us) > u64::from(self.watchdog_us)
+        {
+            self.lose_link();
+        }
         let (out, phase, reached_goal, stalled) = match &mut self.core {
             Core::Unconfigured => {
                 return (refused(CommandKind::Sample, Refusal::NotConfigured), None);
@@ -262,6 +315,7 @@ impl Device {
             }
         };
         self.last_reading = Some(s.strain_gauge);
+        self.last_force = out.force;
         self.samples = self.samples.wrapping_add(1);
         let drive = drive_out(&out, phase, reached_goal, stalled);
         let telemetry = (self.telemetry_every > 0
@@ -294,6 +348,62 @@ impl Device {
             Core::Grasp(g) => g.controller().faults_seen().bits(),
             Core::Unconfigured => 0,
         }
+    }
+
+    /// The link is gone (the watchdog expired, or a server saw its client vanish): stops the
+    /// motor ([`Device::stop`]) and reports `link_lost` until [`Command::ResetFault`].
+    pub fn lose_link(&mut self) {
+        if !matches!(self.core, Core::Unconfigured) {
+            self.stop();
+            self.link_lost = true;
+        }
+    }
+
+    /// Whether the watchdog (or [`Device::lose_link`]) stopped the motor.
+    pub fn link_lost(&self) -> bool {
+        self.link_lost
+    }
+
+    /// The watchdog's timeout, µs (0: disarmed).
+    pub fn watchdog_us(&self) -> u32 {
+        self.watchdog_us
+    }
+
+    /// The device's status ([`Reply::Status`]); `gap` is `None` (no jaw encoder).
+    pub fn status(&self) -> DeviceStatus {
+        let mut st = DeviceStatus {
+            now_us: self.now_us,
+            phase: None,
+            force: self.last_force,
+            target: 0.0,
+            contact_time_us: None,
+            since_us: None,
+            reached_goal: false,
+            stalled: false,
+            fault: None,
+            link_lost: self.link_lost,
+            transitions: 0,
+            gap: None,
+        };
+        match &self.core {
+            Core::Unconfigured => {}
+            Core::Force(c) => {
+                st.fault = c.fault().map(Fault::code);
+                st.target = c.setpoint().0;
+            }
+            Core::Grasp(g) => {
+                let s = g.status();
+                st.phase = Some(s.state.into());
+                st.target = s.target.0;
+                st.contact_time_us = s.contact_time_us;
+                st.since_us = s.since_us;
+                st.reached_goal = s.reached_goal;
+                st.stalled = s.stalled;
+                st.fault = s.fault.or(g.controller().fault()).map(Fault::code);
+                st.transitions = s.transitions;
+            }
+        }
+        st
     }
 
     /// Stops the motor at once (a host stop): latches [`Fault::External`].

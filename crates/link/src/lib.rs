@@ -32,8 +32,8 @@ pub mod message;
 pub use device::{Device, Meter, NoMeter};
 pub use frame::{Decoder, MAX_ENCODED, MAX_FRAME, encode};
 pub use message::{
-    Command, CommandKind, DriveOut, GraspPhase, LawCode, LinkError, Mode, Refusal, Reply, Sample,
-    Setup, Telemetry,
+    Command, CommandKind, DeviceStatus, DriveOut, GraspPhase, LawCode, LinkError, Mode, Refusal,
+    Reply, Sample, Setup, Telemetry,
 };
 
 /// The protocol version carried in every frame's first byte. A frame with another version is

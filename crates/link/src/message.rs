@@ -167,6 +167,20 @@ pub enum Command {
     Sample(Sample),
     /// Ask for the measured cost of `update` so far ([`Reply::Budget`]).
     Budget,
+    /// Link-loss watchdog (appended: earlier indices unchanged): when no command has arrived for
+    /// more than `timeout_us` of sample time, the device stops the motor (latching
+    /// [`Fault::External`]) and reports `link_lost` in its [`DeviceStatus`]. 0 disarms it (the
+    /// default, so processor-in-the-loop runs are unchanged). Any command, [`Command::Status`]
+    /// included, is a heartbeat.
+    Watchdog {
+        /// Silence allowed, µs of sample time; 0 disarms.
+        timeout_us: u32,
+    },
+    /// Ask for the [`DeviceStatus`] ([`Reply::Status`]); also the natural heartbeat.
+    Status,
+    /// Stop the motor at once where it is (latches [`Fault::External`]; the action's cancel).
+    /// Follow with [`Command::ResetFault`] to leave the jaws stopped and the device usable.
+    Stop,
 }
 
 /// A command's name, for acknowledgements and refusals.
@@ -194,6 +208,12 @@ pub enum CommandKind {
     Sample,
     /// [`Command::Budget`].
     Budget,
+    /// [`Command::Watchdog`].
+    Watchdog,
+    /// [`Command::Status`].
+    Status,
+    /// [`Command::Stop`].
+    Stop,
 }
 
 impl Command {
@@ -211,6 +231,9 @@ impl Command {
             Command::SetSetpoint { .. } => CommandKind::SetSetpoint,
             Command::Sample(_) => CommandKind::Sample,
             Command::Budget => CommandKind::Budget,
+            Command::Watchdog { .. } => CommandKind::Watchdog,
+            Command::Status => CommandKind::Status,
+            Command::Stop => CommandKind::Stop,
         }
     }
 }
@@ -454,4 +477,37 @@ pub enum Reply {
         /// Most ticks in one update.
         max: u32,
     },
+    /// The answer to [`Command::Status`] (appended: earlier indices unchanged); a virtual gripper
+    /// also pushes it whenever the phase, the goal flags, the fault or `link_lost` change.
+    Status(DeviceStatus),
+}
+
+/// What the device reports about itself: enough for a GripperCommand result.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DeviceStatus {
+    /// Time of the last sample, µs.
+    pub now_us: u64,
+    /// Grasp state (grasp mode; `None` in force mode or unconfigured).
+    pub phase: Option<GraspPhase>,
+    /// Last conditioned (measured) force, N.
+    pub force: f32,
+    /// Force target of the last grasp (or the force-mode setpoint), N.
+    pub target: f32,
+    /// When contact was detected in the present grasp, µs.
+    pub contact_time_us: Option<u64>,
+    /// When the present phase was entered, µs.
+    pub since_us: Option<u64>,
+    /// The force settled at the target (ROS 2 `reached_goal`).
+    pub reached_goal: bool,
+    /// The force could not reach the target (ROS 2 `stalled`).
+    pub stalled: bool,
+    /// Latched fault code ([`Fault::code`]).
+    pub fault: Option<u8>,
+    /// The link-loss watchdog stopped the motor (cleared by [`Command::ResetFault`]).
+    pub link_lost: bool,
+    /// Grasp state changes since configuration (wrapping).
+    pub transitions: u32,
+    /// Jaw-to-object gap, m, where the device can measure it (the firmware has no jaw encoder:
+    /// `None`; a virtual gripper reports its simulated plant's).
+    pub gap: Option<f32>,
 }

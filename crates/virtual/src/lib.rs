@@ -1,0 +1,871 @@
+//! A virtual gripper: the device link served over TCP by the host-built firmware driving the
+//! simulated apparatus, so that a robot program can be developed with no hardware.
+//!
+//! Read this first. [`Server::start`] binds a listener (loopback only unless
+//! [`ServerOptions::allow_remote`]) and runs one **device thread** that owns a
+//! [`piezogrip_link::Device`] — the same dispatcher the Cortex-M4F image runs, configured in
+//! grasp mode with the apparatus's gauge — and a [`piezogrip_plant::Plant`], in lock step: every
+//! sample period it hands the plant's readings to [`Device::sample`] (as the board's sample timer
+//! would), applies the firmware's duty and direction to the plant for the period's integrator
+//! steps (`piezogrip_sim::controller::firmware_drive`, as the SIL and PIL adapters do), and sends
+//! each client the telemetry it asked for and, whenever the phase, the goal flags, the fault or
+//! `link_lost` change, a [`Reply::Status`] carrying the plant's jaw-to-object gap. Clients' frames
+//! arrive from one reader thread per connection and are dispatched between samples, in arrival
+//! order; each gets exactly one answer, on its own connection only.
+//!
+//! **Pace.** [`Pace::Realtime`] sleeps to each sample's deadline. [`Pace::Fast`] does not sleep
+//! while the motor runs (the simulated clock runs as fast as the host computes it); while the
+//! motor is off it waits up to one sample period for a frame, so an idle server does not spin.
+//!
+//! **Several clients, one gripper.** A grasp or release a client starts is that client's goal
+//! until the sequencer leaves its active phases (Approach, Contact, ForceControl, Release, Lift,
+//! Place); meanwhile another client's `Grasp`, `Release` or `Stop` is refused as
+//! [`Refusal::Busy`]. `TelemetryRate` is per client (the server answers it). `Sample` frames are
+//! refused as `Busy` (the server samples its own plant).
+//!
+//! **Faults.** A client that disconnects while it owns the active goal, or sends nothing for
+//! longer than [`ServerOptions::client_timeout`] meanwhile, loses the link: the device stops the
+//! motor ([`Device::lose_link`], fault `External`, `link_lost` set until `ResetFault`) at the next
+//! sample. Garbage on a socket is answered frame by frame with `Reply::Error` and counted in
+//! [`Stats::bad_frames`]; nothing else changes. Every such event is counted and, with
+//! [`ServerOptions::log`], written to stderr as one line.
+#![forbid(unsafe_code)]
+
+use piezogrip_firmware::units::Seconds;
+use piezogrip_firmware::{ControllerConfig, Direction, Law};
+use piezogrip_link::{
+    Command, CommandKind, Decoder, Device, DeviceStatus, GraspPhase, LinkError, MAX_ENCODED, Mode,
+    NoMeter, Refusal, Reply, Sample, Setup, encode,
+};
+use piezogrip_plant::{Apparatus, Initial, Plant};
+use piezogrip_sim::controller::firmware_drive;
+use std::collections::BTreeMap;
+use std::io::{ErrorKind, Read, Write};
+use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// The virtual gripper's errors.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A listen address off the loopback interface without [`ServerOptions::allow_remote`].
+    #[error(
+        "listen address {0} is not on the loopback interface (127.0.0.1 or ::1); pass the explicit flag to serve beyond this machine"
+    )]
+    NotLoopback(SocketAddr),
+    /// An option out of range.
+    #[error("invalid {parameter} = {value}: expected {expected}")]
+    InvalidOption {
+        /// Which option.
+        parameter: &'static str,
+        /// Its value.
+        value: f64,
+        /// What was expected.
+        expected: String,
+    },
+    /// The firmware refused the configuration.
+    #[error("the firmware refused the configuration: {0}")]
+    Configure(LinkError),
+    /// The plant could not be built.
+    #[error("apparatus: {0}")]
+    Plant(#[from] piezogrip_plant::Error),
+    /// A socket operation failed.
+    #[error("{context}: {source}")]
+    Io {
+        /// What was being done.
+        context: &'static str,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The simulated plant diverged (its state is no longer finite).
+    #[error("the simulated plant diverged at t = {time} s: {state}")]
+    Diverged {
+        /// Simulated time, s.
+        time: f64,
+        /// The plant's state.
+        state: String,
+    },
+}
+
+/// How the simulated clock is paced against the wall clock.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pace {
+    /// One simulated second per wall second.
+    Realtime,
+    /// As fast as the host computes while the motor runs; real time while it is off.
+    Fast,
+}
+
+impl Pace {
+    /// Parses `realtime` or `fast`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "realtime" => Some(Self::Realtime),
+            "fast" => Some(Self::Fast),
+            _ => None,
+        }
+    }
+}
+
+/// What the server runs.
+#[derive(Debug, Clone)]
+pub struct ServerOptions {
+    /// The simulated apparatus (its object's stiffness is the object being grasped).
+    pub apparatus: Apparatus,
+    /// Pacing.
+    pub pace: Pace,
+    /// Controller sample rate, Hz (its period a whole number of plant steps). Default 1000.
+    pub sample_rate: f64,
+    /// Initial jaw-to-object gap, m. Default 8 mm (the impact test's).
+    pub gap: f64,
+    /// Noise seed of the plant.
+    pub seed: u64,
+    /// A goal owner silent for longer than this (wall time) loses the link. Default 250 ms.
+    pub client_timeout: Duration,
+    /// Most clients served at once; further connections are closed at once (and counted).
+    pub max_clients: usize,
+    /// Accept a non-loopback listen address.
+    pub allow_remote: bool,
+    /// Write one line per connection, disconnection, link loss and bad frame burst to stderr.
+    pub log: bool,
+}
+
+impl Default for ServerOptions {
+    fn default() -> Self {
+        Self {
+            apparatus: Apparatus::rhino_xr1(),
+            pace: Pace::Realtime,
+            sample_rate: 1000.0,
+            gap: 0.008,
+            seed: 0,
+            client_timeout: Duration::from_millis(250),
+            max_clients: 64,
+            allow_remote: false,
+            log: false,
+        }
+    }
+}
+
+/// What the server has seen (every counter since start).
+#[derive(Debug, Default)]
+pub struct Stats {
+    /// Connections accepted.
+    pub connections: AtomicU64,
+    /// Connections closed (by the client or on an I/O error).
+    pub disconnections: AtomicU64,
+    /// Connections refused because `max_clients` were connected.
+    pub refused_connections: AtomicU64,
+    /// Frames decoded and dispatched.
+    pub frames: AtomicU64,
+    /// Frames rejected (framing, CRC, version, message).
+    pub bad_frames: AtomicU64,
+    /// Commands refused by the device or the server.
+    pub refused: AtomicU64,
+    /// Times a client's loss stopped the motor.
+    pub link_losses: AtomicU64,
+    /// Goals (grasps and releases) finished, by the sequencer leaving its active phases.
+    pub goals_finished: AtomicU64,
+    /// Telemetry frames sent.
+    pub telemetry_sent: AtomicU64,
+    /// Frames dropped because a client's send queue was full (it does not read).
+    pub dropped: AtomicU64,
+    /// Samples run.
+    pub samples: AtomicU64,
+}
+
+/// A plain copy of [`Stats`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StatsSnapshot {
+    /// See [`Stats::connections`].
+    pub connections: u64,
+    /// See [`Stats::disconnections`].
+    pub disconnections: u64,
+    /// See [`Stats::refused_connections`].
+    pub refused_connections: u64,
+    /// See [`Stats::frames`].
+    pub frames: u64,
+    /// See [`Stats::bad_frames`].
+    pub bad_frames: u64,
+    /// See [`Stats::refused`].
+    pub refused: u64,
+    /// See [`Stats::link_losses`].
+    pub link_losses: u64,
+    /// See [`Stats::goals_finished`].
+    pub goals_finished: u64,
+    /// See [`Stats::telemetry_sent`].
+    pub telemetry_sent: u64,
+    /// See [`Stats::dropped`].
+    pub dropped: u64,
+    /// See [`Stats::samples`].
+    pub samples: u64,
+}
+
+impl Stats {
+    fn snapshot(&self) -> StatsSnapshot {
+        let g = |a: &AtomicU64| a.load(Ordering::Relaxed);
+        StatsSnapshot {
+            connections: g(&self.connections),
+            disconnections: g(&self.disconnections),
+            refused_connections: g(&self.refused_connections),
+            frames: g(&self.frames),
+            bad_frames: g(&self.bad_frames),
+            refused: g(&self.refused),
+            link_losses: g(&self.link_losses),
+            goals_finished: g(&self.goals_finished),
+            telemetry_sent: g(&self.telemetry_sent),
+            dropped: g(&self.dropped),
+            samples: g(&self.samples),
+        }
+    }
+}
+
+fn bump(a: &AtomicU64) {
+    a.fetch_add(1, Ordering::Relaxed);
+}
+
+/// What the plant is doing, for tests that compare the link's answers with the physics.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PlantView {
+    /// Simulated time, s.
+    pub time: f64,
+    /// The plant's own contact force, N.
+    pub force: f64,
+    /// Jaw-to-object gap, m (negative: indentation).
+    pub gap: f64,
+    /// Mean fraction of the last sample period the bridge conducted, [0, 1] (PWM: 0 in a
+    /// sample between two pulses even with the motor on).
+    pub duty: f64,
+    /// The firmware's commanded duty for the last sample period, [0, 1] (0: motor stopped).
+    pub command_duty: f64,
+    /// When the jaw first touched the object in the present grasp (the plant's contact flag), s.
+    pub contact_time: Option<f64>,
+}
+
+/// A running virtual gripper. Dropping it stops it.
+pub struct Server {
+    addr: SocketAddr,
+    stats: Arc<Stats>,
+    plant: Arc<Mutex<PlantView>>,
+    stop: Arc<AtomicBool>,
+    threads: Vec<JoinHandle<()>>,
+    failure: Arc<Mutex<Option<String>>>,
+}
+
+type ClientId = u64;
+
+enum Event {
+    Connected(ClientId, Sender<Vec<u8>>, Arc<AtomicU64>),
+    Frame(ClientId, Result<Command, LinkError>),
+    Gone(ClientId),
+}
+
+/// The device's setup for the apparatus: the firmware's Fig. 1 law at `sample_rate` with the
+/// apparatus's gauge, in grasp mode.
+pub fn setup_for(apparatus: &Apparatus, sample_rate: f64) -> Setup {
+    let mut c = ControllerConfig {
+        sample_period: Seconds((1.0 / sample_rate) as f32),
+        law: Law::Fig1,
+        ..ControllerConfig::thesis_test1()
+    };
+    c.gauge.bias = piezogrip_firmware::units::Volts(apparatus.gauge.bias as f32);
+    c.gauge.sensitivity = apparatus.gauge.sensitivity as f32;
+    Setup::from_config(Mode::Grasp, &c)
+}
+
+fn is_loopback(a: &SocketAddr) -> bool {
+    a.ip().is_loopback()
+}
+
+impl Server {
+    /// Binds `listen` and starts serving.
+    pub fn start(listen: SocketAddr, o: ServerOptions) -> Result<Self, Error> {
+        if !o.allow_remote && !is_loopback(&listen) {
+            return Err(Error::NotLoopback(listen));
+        }
+        o.apparatus.validate()?;
+        let dt = o.apparatus.simulation.dt;
+        let steps = 1.0 / (o.sample_rate * dt);
+        if !(o.sample_rate.is_finite()
+            && o.sample_rate > 0.0
+            && steps >= 1.0
+            && (steps - steps.round()).abs() < 1e-6)
+        {
+            return Err(Error::InvalidOption {
+                parameter: "sample_rate",
+                value: o.sample_rate,
+                expected: format!(
+                    "a rate whose period is a whole number of plant steps (dt = {dt} s)"
+                ),
+            });
+        }
+        if !(o.gap.is_finite() && o.gap > 0.0 && o.gap <= 0.1) {
+            return Err(Error::InvalidOption {
+                parameter: "gap",
+                value: o.gap,
+                expected: "in (0, 0.1] m".into(),
+            });
+        }
+        if o.max_clients == 0 {
+            return Err(Error::InvalidOption {
+                parameter: "max_clients",
+                value: 0.0,
+                expected: "at least 1".into(),
+            });
+        }
+        let plant = Plant::new(&o.apparatus, Initial::Open { gap: o.gap }, o.seed)?;
+        let mut device = Device::new();
+        let setup = setup_for(&o.apparatus, o.sample_rate);
+        match device.command(Command::Configure(setup), &mut NoMeter).0 {
+            Reply::Ack(_) => {}
+            Reply::Error(e) => return Err(Error::Configure(e)),
+            _ => {
+                return Err(Error::Configure(LinkError::Refused {
+                    command: CommandKind::Configure,
+                    reason: Refusal::Invalid(255),
+                }));
+            }
+        }
+        device.command(Command::TelemetryRate { every: 1 }, &mut NoMeter);
+        let listener = TcpListener::bind(listen).map_err(|source| Error::Io {
+            context: "cannot listen",
+            source,
+        })?;
+        let addr = listener.local_addr().map_err(|source| Error::Io {
+            context: "local address",
+            source,
+        })?;
+        listener.set_nonblocking(true).map_err(|source| Error::Io {
+            context: "listener",
+            source,
+        })?;
+        let stats = Arc::new(Stats::default());
+        let stop = Arc::new(AtomicBool::new(false));
+        let view = Arc::new(Mutex::new(PlantView::default()));
+        let failure = Arc::new(Mutex::new(None));
+        let (tx, rx) = mpsc::channel();
+        let mut threads = Vec::new();
+        {
+            let (stats, stop, o2) = (stats.clone(), stop.clone(), o.clone());
+            threads.push(std::thread::spawn(move || {
+                accept_loop(listener, tx, stats, stop, o2)
+            }));
+        }
+        {
+            let (stats, stop, view, failure) =
+                (stats.clone(), stop.clone(), view.clone(), failure.clone());
+            let every = steps.round() as u64;
+            threads.push(std::thread::spawn(move || {
+                let mut d = DeviceLoop {
+                    device,
+                    plant,
+                    every,
+                    full_scale: o.apparatus.power.full_scale,
+                    clients: BTreeMap::new(),
+                    owner: None,
+                    pending: false,
+                    last_status: None,
+                    contact_time: None,
+                    stats,
+                    view,
+                    o,
+                    samples: 0,
+                };
+                if let Err(e) = d.run(&rx, &stop) {
+                    if d.o.log {
+                        eprintln!("virtual gripper: stopped: {e}");
+                    }
+                    *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e.to_string());
+                }
+            }));
+        }
+        Ok(Self {
+            addr,
+            stats,
+            plant: view,
+            stop,
+            threads,
+            failure,
+        })
+    }
+
+    /// The address it listens on (the port, when bound to port 0).
+    pub fn local_addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// The counters.
+    pub fn stats(&self) -> StatsSnapshot {
+        self.stats.snapshot()
+    }
+
+    /// The plant's state after the last sample.
+    pub fn plant(&self) -> PlantView {
+        *self.plant.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Why the device loop stopped, if it did (a diverged plant).
+    pub fn failure(&self) -> Option<String> {
+        self.failure
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
+    }
+
+    /// Stops serving and waits for the threads.
+    pub fn shutdown(mut self) {
+        self.halt();
+    }
+
+    fn halt(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        self.halt();
+    }
+}
+
+fn accept_loop(
+    listener: TcpListener,
+    tx: Sender<Event>,
+    stats: Arc<Stats>,
+    stop: Arc<AtomicBool>,
+    o: ServerOptions,
+) {
+    let mut next: ClientId = 0;
+    let live = Arc::new(AtomicU64::new(0));
+    let mut readers: Vec<JoinHandle<()>> = Vec::new();
+    while !stop.load(Ordering::SeqCst) {
+        match listener.accept() {
+            Ok((stream, peer)) => {
+                if live.load(Ordering::SeqCst) as usize >= o.max_clients {
+                    bump(&stats.refused_connections);
+                    if o.log {
+                        eprintln!("virtual gripper: refused {peer}: {} clients", o.max_clients);
+                    }
+                    drop(stream);
+                    continue;
+                }
+                next += 1;
+                let id = next;
+                bump(&stats.connections);
+                live.fetch_add(1, Ordering::SeqCst);
+                if o.log {
+                    eprintln!("virtual gripper: client {id} connected from {peer}");
+                }
+                let _ = stream.set_nodelay(true);
+                let _ = stream.set_nonblocking(false);
+                let (qtx, qrx) = mpsc::channel::<Vec<u8>>();
+                let queued = Arc::new(AtomicU64::new(0));
+                if tx.send(Event::Connected(id, qtx, queued.clone())).is_err() {
+                    break;
+                }
+                let (tx, stop, stats, live, log) =
+                    (tx.clone(), stop.clone(), stats.clone(), live.clone(), o.log);
+                readers.push(std::thread::spawn(move || {
+                    serve_client(id, stream, (qrx, &queued), &tx, &stop, &stats, log);
+                    live.fetch_sub(1, Ordering::SeqCst);
+                    let _ = tx.send(Event::Gone(id));
+                }));
+                readers.retain(|r| !r.is_finished());
+            }
+            Err(e) if e.kind() == ErrorKind::WouldBlock => {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            Err(_) => std::thread::sleep(Duration::from_millis(5)),
+        }
+    }
+    for r in readers {
+        let _ = r.join();
+    }
+}
+
+/// One connection: a writer thread drains the send queue; this thread reads and decodes.
+fn serve_client(
+    id: ClientId,
+    stream: TcpStream,
+    (queue, queued): (Receiver<Vec<u8>>, &Arc<AtomicU64>),
+    tx: &Sender<Event>,
+    stop: &AtomicBool,
+    stats: &Stats,
+    log: bool,
+) {
+    let _ = stream.set_read_timeout(Some(Duration::from_millis(20)));
+    let queued = queued.clone();
+    let writer = stream.try_clone().ok().map(|mut w| {
+        let _ = w.set_write_timeout(Some(Duration::from_secs(2)));
+        std::thread::spawn(move || {
+            while let Ok(bytes) = queue.recv() {
+                queued.fetch_sub(1, Ordering::Relaxed);
+                if w.write_all(&bytes).is_err() {
+                    break;
+                }
+            }
+            let _ = w.shutdown(std::net::Shutdown::Both);
+        })
+    });
+    let mut stream = stream;
+    let mut decoder = Decoder::new();
+    let mut buf = [0u8; 1024];
+    let mut bad_in_a_row = 0u64;
+    'read: while !stop.load(Ordering::SeqCst) {
+        match stream.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => {
+                for &b in &buf[..n] {
+                    if let Some(frame) = decoder.push::<Command>(b) {
+                        if frame.is_err() {
+                            bump(&stats.bad_frames);
+                            bad_in_a_row += 1;
+                            if log && bad_in_a_row == 1 {
+                                eprintln!("virtual gripper: client {id}: bad frame ({:?})", frame);
+                            }
+                        } else {
+                            if log && bad_in_a_row > 1 {
+                                eprintln!(
+                                    "virtual gripper: client {id}: {bad_in_a_row} bad frames in a row"
+                                );
+                            }
+                            bad_in_a_row = 0;
+                            bump(&stats.frames);
+                        }
+                        if tx.send(Event::Frame(id, frame)).is_err() {
+                            break 'read;
+                        }
+                    }
+                }
+            }
+            Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {}
+            Err(e) if e.kind() == ErrorKind::Interrupted => {}
+            Err(_) => break,
+        }
+    }
+    bump(&stats.disconnections);
+    if log {
+        eprintln!("virtual gripper: client {id} disconnected");
+    }
+    let _ = stream.shutdown(std::net::Shutdown::Read);
+    // The writer ends when the device loop drops the queue's sender (on `Gone`).
+    drop(writer);
+}
+
+/// Telemetry frames a client may have queued unsent before further ones are dropped (4 s at
+/// 1 kHz); answers and status are never dropped.
+const TELEMETRY_BACKLOG: u64 = 4096;
+
+struct Client {
+    queue: Sender<Vec<u8>>,
+    queued: Arc<AtomicU64>,
+    telemetry_every: u16,
+    heard: Instant,
+}
+
+struct DeviceLoop {
+    device: Device,
+    plant: Plant,
+    every: u64,
+    full_scale: f64,
+    clients: BTreeMap<ClientId, Client>,
+    /// The client whose goal is active.
+    owner: Option<ClientId>,
+    /// The owner's goal was accepted but no sample has run since.
+    pending: bool,
+    last_status: Option<DeviceStatus>,
+    contact_time: Option<f64>,
+    stats: Arc<Stats>,
+    view: Arc<Mutex<PlantView>>,
+    o: ServerOptions,
+    samples: u64,
+}
+
+fn active(p: Option<GraspPhase>) -> bool {
+    matches!(
+        p,
+        Some(
+            GraspPhase::Approach
+                | GraspPhase::Contact
+                | GraspPhase::ForceControl
+                | GraspPhase::Release
+                | GraspPhase::Lift
+                | GraspPhase::Place
+        )
+    )
+}
+
+/// The pieces of a status whose change is pushed to every client.
+fn key(s: &DeviceStatus) -> (Option<GraspPhase>, bool, bool, Option<u8>, bool, u32) {
+    (
+        s.phase,
+        s.reached_goal,
+        s.stalled,
+        s.fault,
+        s.link_lost,
+        s.transitions,
+    )
+}
+
+impl DeviceLoop {
+    fn send(&self, id: ClientId, reply: &Reply) {
+        if let Some(c) = self.clients.get(&id) {
+            if matches!(reply, Reply::Telemetry(_))
+                && c.queued.load(Ordering::Relaxed) >= TELEMETRY_BACKLOG
+            {
+                bump(&self.stats.dropped);
+                return;
+            }
+            let mut buf = [0u8; MAX_ENCODED];
+            if let Ok(n) = encode(reply, &mut buf) {
+                c.queued.fetch_add(1, Ordering::Relaxed);
+                if c.queue.send(buf[..n].to_vec()).is_err() {
+                    c.queued.fetch_sub(1, Ordering::Relaxed);
+                }
+            }
+        }
+    }
+
+    fn status(&self) -> DeviceStatus {
+        let mut s = self.device.status();
+        s.gap = Some(self.plant.last_readings().gap as f32);
+        s
+    }
+
+    fn lose_link(&mut self, why: &str) {
+        self.device.lose_link();
+        bump(&self.stats.link_losses);
+        if self.o.log {
+            eprintln!("virtual gripper: {why}: motor stopped (link lost)");
+        }
+        self.owner = None;
+        self.pending = false;
+    }
+
+    fn on_event(&mut self, ev: Event) {
+        match ev {
+            Event::Connected(id, queue, queued) => {
+                self.clients.insert(
+                    id,
+                    Client {
+                        queue,
+                        queued,
+                        telemetry_every: 0,
+                        heard: Instant::now(),
+                    },
+                );
+            }
+            Event::Gone(id) => {
+                self.clients.remove(&id);
+                if self.owner == Some(id) && (self.pending || active(self.device.status().phase)) {
+                    self.lose_link(&format!("client {id} disconnected mid-goal"));
+                }
+                if self.owner == Some(id) {
+                    self.owner = None;
+                }
+            }
+            Event::Frame(id, frame) => {
+                if let Some(c) = self.clients.get_mut(&id) {
+                    c.heard = Instant::now();
+                }
+                let reply = self.dispatch(id, frame);
+                if matches!(reply, Reply::Error(LinkError::Refused { .. })) {
+                    bump(&self.stats.refused);
+                }
+                self.send(id, &reply);
+            }
+        }
+    }
+
+    fn dispatch(&mut self, id: ClientId, frame: Result<Command, LinkError>) -> Reply {
+        let cmd = match frame {
+            Ok(c) => c,
+            Err(e) => return Reply::Error(e),
+        };
+        let busy = |kind| {
+            Reply::Error(LinkError::Refused {
+                command: kind,
+                reason: Refusal::Busy,
+            })
+        };
+        match cmd {
+            Command::TelemetryRate { every } => {
+                if let Some(c) = self.clients.get_mut(&id) {
+                    c.telemetry_every = every;
+                }
+                // Still a heartbeat for the device's own watchdog.
+                self.device.command(Command::Status, &mut NoMeter);
+                Reply::Ack(CommandKind::TelemetryRate)
+            }
+            Command::Sample(_) => busy(CommandKind::Sample),
+            Command::Status => {
+                self.device.command(Command::Status, &mut NoMeter);
+                Reply::Status(self.status())
+            }
+            Command::Grasp { .. } | Command::Release | Command::Stop => {
+                let goal_active = self.pending || active(self.device.status().phase);
+                if goal_active && self.owner.is_some_and(|o| o != id) {
+                    return busy(cmd.kind());
+                }
+                let (reply, _) = self.device.command(cmd, &mut NoMeter);
+                if matches!(reply, Reply::Ack(_)) {
+                    if matches!(cmd, Command::Stop) {
+                        self.owner = None;
+                        self.pending = false;
+                    } else {
+                        self.owner = Some(id);
+                        self.pending = true;
+                        if matches!(cmd, Command::Grasp { .. }) {
+                            self.contact_time = None;
+                        }
+                    }
+                }
+                reply
+            }
+            Command::Configure(s) => {
+                let goal_active = self.pending || active(self.device.status().phase);
+                if goal_active && self.owner.is_some_and(|o| o != id) {
+                    return busy(CommandKind::Configure);
+                }
+                let (reply, _) = self.device.command(Command::Configure(s), &mut NoMeter);
+                self.device
+                    .command(Command::TelemetryRate { every: 1 }, &mut NoMeter);
+                self.owner = None;
+                self.pending = false;
+                reply
+            }
+            other => self.device.command(other, &mut NoMeter).0,
+        }
+    }
+
+    fn run(&mut self, rx: &Receiver<Event>, stop: &AtomicBool) -> Result<(), Error> {
+        let period = Duration::from_secs_f64(1.0 / self.o.sample_rate);
+        let mut deadline = Instant::now();
+        while !stop.load(Ordering::SeqCst) {
+            // Frames that arrived since the last sample, in order.
+            let motor_on = self.plant.last_readings().duty > 0.0
+                || self.pending
+                || active(self.device.status().phase);
+            if self.o.pace == Pace::Realtime || !motor_on {
+                let now = Instant::now();
+                if deadline > now {
+                    match rx.recv_timeout(deadline - now) {
+                        Ok(ev) => {
+                            self.on_event(ev);
+                            continue;
+                        }
+                        Err(RecvTimeoutError::Timeout) => {}
+                        Err(RecvTimeoutError::Disconnected) => return Ok(()),
+                    }
+                }
+                deadline += period;
+                // After a stall (a slow host), do not try to catch up more than 50 ms.
+                let now = Instant::now();
+                if now > deadline + Duration::from_millis(50) {
+                    deadline = now;
+                }
+            } else {
+                deadline = Instant::now();
+            }
+            while let Ok(ev) = rx.try_recv() {
+                self.on_event(ev);
+            }
+            if let Some(o) = self.owner
+                && (self.pending || active(self.device.status().phase))
+                && self
+                    .clients
+                    .get(&o)
+                    .is_some_and(|c| c.heard.elapsed() > self.o.client_timeout)
+            {
+                self.lose_link(&format!(
+                    "client {o} silent for more than {:?} mid-goal",
+                    self.o.client_timeout
+                ));
+            }
+            self.sample()?;
+        }
+        Ok(())
+    }
+
+    fn sample(&mut self) -> Result<(), Error> {
+        let r = *self.plant.last_readings();
+        let now_us = (r.time * 1e6).round() as u64;
+        let s = Sample {
+            strain_gauge: r.gauge_volts as f32,
+            pvdf: Some(r.rate_signal as f32),
+            now_us,
+        };
+        let (reply, telemetry) = self.device.sample(s, &mut NoMeter);
+        let mut command_duty = 0.0;
+        let control = match reply {
+            Reply::Drive(d) => {
+                command_duty = f64::from(d.duty);
+                let dir = if d.close {
+                    Direction::Close
+                } else {
+                    Direction::Open
+                };
+                firmware_drive(d.duty, dir, self.full_scale)
+            }
+            // Unconfigured (a client's bad Configure): motor off.
+            _ => firmware_drive(0.0, Direction::Open, self.full_scale),
+        };
+        let mut duty = 0.0;
+        for _ in 0..self.every {
+            let rd = self.plant.step_ref(control);
+            duty += rd.duty;
+            if rd.contact && self.contact_time.is_none() {
+                self.contact_time = Some(rd.time);
+            }
+        }
+        if !self.plant.is_sane() {
+            return Err(Error::Diverged {
+                time: self.plant.last_readings().time,
+                state: self.plant.state_summary(),
+            });
+        }
+        self.samples += 1;
+        bump(&self.stats.samples);
+        if let Some(t) = telemetry {
+            for (&id, c) in &self.clients {
+                if c.telemetry_every > 0
+                    && self.samples.is_multiple_of(u64::from(c.telemetry_every))
+                {
+                    self.send(id, &t);
+                    bump(&self.stats.telemetry_sent);
+                }
+            }
+        }
+        let st = self.status();
+        if self.last_status.as_ref().map(key) != Some(key(&st)) {
+            let ids: Vec<ClientId> = self.clients.keys().copied().collect();
+            for id in ids {
+                self.send(id, &Reply::Status(st));
+            }
+            if self.last_status.is_some_and(|p| active(p.phase)) && !active(st.phase) {
+                bump(&self.stats.goals_finished);
+            }
+            self.last_status = Some(st);
+        }
+        if self.pending {
+            self.pending = false;
+        } else if self.owner.is_some() && !active(st.phase) {
+            self.owner = None;
+        }
+        let rd = self.plant.last_readings();
+        *self.view.lock().unwrap_or_else(|p| p.into_inner()) = PlantView {
+            time: rd.time,
+            force: rd.force,
+            gap: rd.gap,
+            duty: duty / self.every as f64,
+            command_duty,
+            contact_time: self.contact_time,
+        };
+        Ok(())
+    }
+}
