@@ -56,6 +56,12 @@ pub enum Command {
     /// Processor in the loop: the firmware image on QEMU's Cortex-M4F (mps2-an386) in lock step
     /// with the simulated apparatus (build the image with `bash .ci/cross.sh`).
     Pil(PilArgs),
+    /// A virtual gripper: the device link served over TCP by the host-built firmware driving the
+    /// simulated apparatus (Ctrl-C to stop).
+    Virtual(VirtualArgs),
+    /// Command a gripper over its device link (TCP or serial): grasp, release, status, monitor,
+    /// a JSON-lines GripperCommand interface, and the force-accuracy table.
+    Device(DeviceArgs),
 }
 
 /// `pil`.
@@ -1006,6 +1012,15 @@ impl Command {
                 }
             }
             Command::Pil(a) => both(&a.output, None),
+            Command::Device(DeviceArgs {
+                command: DeviceCommand::Accuracy(a),
+                ..
+            }) => {
+                if let Some(p) = &a.csv {
+                    v.push(("--csv", p.clone(), a.force));
+                }
+            }
+            Command::Virtual(_) | Command::Device(_) => {}
             Command::Figures(_) | Command::Report(_) | Command::Dashboard(_) => {}
         }
         v
@@ -1035,4 +1050,161 @@ pub fn preflight(command: &Command) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// `virtual`.
+#[derive(Debug, Args)]
+pub struct VirtualArgs {
+    /// Address to listen on, e.g. 127.0.0.1:7400 (port 0 picks a free one, printed on stderr).
+    #[arg(long, value_name = "ADDR", default_value = "127.0.0.1:7400")]
+    pub listen: String,
+    /// Serve on a non-loopback address (reachable from other machines).
+    #[arg(long)]
+    pub allow_remote: bool,
+    /// The apparatus (its object is the object grasped).
+    #[command(flatten)]
+    pub apparatus: ApparatusFileArgs,
+    /// realtime (one simulated second per second) or fast (no waiting while the motor runs).
+    #[arg(long, value_name = "PACE", default_value = "realtime")]
+    pub pace: String,
+    /// Initial jaw-to-object gap (m).
+    #[arg(
+        long,
+        value_name = "M",
+        default_value_t = 0.008,
+        allow_hyphen_values = true
+    )]
+    pub gap: f64,
+    /// A goal owner silent this long loses the link (motor stopped), s.
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 0.25,
+        allow_hyphen_values = true
+    )]
+    pub client_timeout: f64,
+    /// Noise seed.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub seed: u64,
+    /// Stop after this many seconds (default: run until interrupted).
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+}
+
+/// `device`.
+#[derive(Debug, Args)]
+pub struct DeviceArgs {
+    /// tcp:HOST:PORT or serial:PATH[@BAUD] (accuracy without it runs in-process virtual grippers).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Option<String>,
+    /// Longest wait for any answer from the device, s.
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 1.0,
+        allow_hyphen_values = true
+    )]
+    pub timeout: f64,
+    /// Arm the device's link-loss watchdog with this timeout, s (heartbeats sent meanwhile).
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub watchdog: Option<f64>,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: DeviceCommand,
+}
+
+/// `device` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum DeviceCommand {
+    /// Close until contact, then regulate the measured force; prints the result.
+    Grasp(DeviceGraspArgs),
+    /// Open the jaws.
+    Release(DeviceWaitArgs),
+    /// The device's status.
+    Status,
+    /// Stream telemetry (force, rate, duty, phase) to standard output.
+    Monitor(DeviceMonitorArgs),
+    /// GripperCommand goals, feedback and results as JSON lines on stdin/stdout
+    /// (docs/gripper-command.md).
+    ServeJson,
+    /// Requested against achieved force over forces (and, in-process, object stiffnesses).
+    Accuracy(DeviceAccuracyArgs),
+}
+
+/// `device grasp`.
+#[derive(Debug, Args)]
+pub struct DeviceGraspArgs {
+    /// Force to hold (N), in (0, 25].
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    pub force: f64,
+    /// The goal's width (m): kept in the result (the device cannot servo to a width).
+    #[arg(
+        long,
+        value_name = "M",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub width: f64,
+    /// Approach speed as a duty in (0, 1].
+    #[arg(
+        long,
+        value_name = "DUTY",
+        default_value_t = 0.3,
+        allow_hyphen_values = true
+    )]
+    pub speed: f64,
+    /// Clear a latched fault first.
+    #[arg(long)]
+    pub reset: bool,
+    /// Result wait.
+    #[command(flatten)]
+    pub wait: DeviceWaitArgs,
+}
+
+/// How long to wait for a goal's result.
+#[derive(Debug, Args)]
+pub struct DeviceWaitArgs {
+    /// Longest wait for the result, s.
+    #[arg(
+        long = "result-timeout",
+        value_name = "S",
+        default_value_t = 30.0,
+        allow_hyphen_values = true
+    )]
+    pub result_timeout: f64,
+}
+
+/// `device monitor`.
+#[derive(Debug, Args)]
+pub struct DeviceMonitorArgs {
+    /// CSV rows instead of a line per sample.
+    #[arg(long)]
+    pub csv: bool,
+    /// Telemetry after every N-th sample.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub every: u16,
+    /// Stop after this many seconds (default: until interrupted).
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+}
+
+/// `device accuracy`.
+#[derive(Debug, Args)]
+pub struct DeviceAccuracyArgs {
+    /// Forces to request (N), comma-separated.
+    #[arg(long, value_name = "N,N,...", default_value = "0.5,1,2,2.7,5,10,15,20")]
+    pub forces: String,
+    /// Object stiffness factors against the apparatus's object, comma-separated (in-process
+    /// virtual grippers only).
+    #[arg(long, value_name = "X,X,...", default_value = "0.5,1,2")]
+    pub stiffness: String,
+    /// The apparatus of the in-process virtual grippers.
+    #[command(flatten)]
+    pub apparatus: ApparatusFileArgs,
+    /// Also write the table as CSV to this file.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Overwrite --csv if it exists.
+    #[arg(long)]
+    pub force: bool,
 }

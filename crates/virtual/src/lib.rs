@@ -31,6 +31,8 @@
 //! [`ServerOptions::log`], written to stderr as one line.
 #![forbid(unsafe_code)]
 
+pub mod accuracy;
+
 use piezogrip_firmware::units::Seconds;
 use piezogrip_firmware::{ControllerConfig, Direction, Law};
 use piezogrip_link::{
@@ -242,6 +244,8 @@ pub struct PlantView {
     pub command_duty: f64,
     /// When the jaw first touched the object in the present grasp (the plant's contact flag), s.
     pub contact_time: Option<f64>,
+    /// Largest contact force since the present grasp was accepted, N.
+    pub peak_force: f64,
 }
 
 /// A running virtual gripper. Dropping it stops it.
@@ -368,6 +372,7 @@ impl Server {
                     pending: false,
                     last_status: None,
                     contact_time: None,
+                    peak_force: 0.0,
                     stats,
                     view,
                     o,
@@ -580,6 +585,7 @@ struct DeviceLoop {
     pending: bool,
     last_status: Option<DeviceStatus>,
     contact_time: Option<f64>,
+    peak_force: f64,
     stats: Arc<Stats>,
     view: Arc<Mutex<PlantView>>,
     o: ServerOptions,
@@ -722,6 +728,7 @@ impl DeviceLoop {
                         self.pending = true;
                         if matches!(cmd, Command::Grasp { .. }) {
                             self.contact_time = None;
+                            self.peak_force = 0.0;
                         }
                     }
                 }
@@ -819,6 +826,7 @@ impl DeviceLoop {
         for _ in 0..self.every {
             let rd = self.plant.step_ref(control);
             duty += rd.duty;
+            self.peak_force = self.peak_force.max(rd.force);
             if rd.contact && self.contact_time.is_none() {
                 self.contact_time = Some(rd.time);
             }
@@ -865,6 +873,7 @@ impl DeviceLoop {
             duty: duty / self.every as f64,
             command_duty,
             contact_time: self.contact_time,
+            peak_force: self.peak_force,
         };
         Ok(())
     }

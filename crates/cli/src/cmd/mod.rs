@@ -1,12 +1,14 @@
 //! One module per command family.
 
 mod analysis;
+mod device;
 mod identify;
 mod pil;
 mod reproduce;
 mod show;
 mod simulate;
 mod tune;
+mod r#virtual;
 
 use crate::args::{Cli, Command};
 use crate::error::Result;
@@ -27,6 +29,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Apparatus(a) => simulate::apparatus(a),
         Command::Identify(c) => identify::run(c),
         Command::Pil(a) => pil::run(a),
+        Command::Virtual(a) => r#virtual::run(a),
+        Command::Device(a) => device::run(a),
         Command::Figures(a) => show::figures_cmd(a),
         Command::Report(a) => show::report_cmd(a),
         Command::Dashboard(a) => {
