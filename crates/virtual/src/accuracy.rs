@@ -19,6 +19,9 @@ use std::time::Duration;
 /// server runs in real time while the motor is off).
 pub const HOLD: Duration = Duration::from_millis(200);
 
+/// Every grasp starts with the jaws at least this far from the object, m.
+pub const MIN_OPEN: f64 = 0.003;
+
 /// One grasp of the table.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Row {
@@ -139,8 +142,15 @@ pub fn run(apparatus: &Apparatus, forces: &[f64], factors: &[f64]) -> Result<Vec
                 reached_goal: r.reached_goal,
                 stalled: r.stalled,
             });
-            let mut h = g.release()?;
-            h.wait(Duration::from_secs(120))?;
+            // The firmware opens for a set time (no position sensor): open again until the jaws
+            // are clear of the object, so that every grasp starts from open (bounded).
+            for _ in 0..20 {
+                let mut h = g.release()?;
+                h.wait(Duration::from_secs(120))?;
+                if server.plant().gap >= MIN_OPEN {
+                    break;
+                }
+            }
         }
         drop(g);
         server.shutdown();
