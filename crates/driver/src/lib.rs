@@ -675,11 +675,9 @@ impl GraspHandle {
         if active(st.phase) {
             self.seen_active = true;
             if self.start_us.is_none() {
-                self.start_us = if st.phase == Some(GraspPhase::Approach) {
-                    st.since_us
-                } else {
-                    Some(st.since_us.unwrap_or(st.now_us))
-                };
+                // The phase's entry time is stamped at its first update; before that, the
+                // status's own sample time is the start (one sample period late at most).
+                self.start_us = Some(st.since_us.unwrap_or(st.now_us));
             }
         }
         if st.contact_time_us.is_some() {

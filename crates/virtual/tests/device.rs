@@ -57,9 +57,11 @@ fn a_grasp_reaches_the_requested_force_as_the_plant_measures_it() {
     assert!(r.reached_goal && !r.stalled, "{r:?}");
     assert_eq!(r.phase, Some(GraspPhase::Hold));
     assert!((r.force - target).abs() <= 0.1, "measured {} N", r.force);
+    // The plant's own force, read just after the result: within 5 % of the request (the hold
+    // turns the motor off and the object relaxes; `accuracy` measures how far).
     let plant = s.plant().force;
     assert!(
-        (plant - target).abs() <= 0.1,
+        (plant - target).abs() <= 0.05 * target,
         "plant {plant} N against {target} N"
     );
     assert!(

@@ -277,7 +277,7 @@ struct StateMsg {
     reached_goal: bool,
 }
 
-#[derive(Debug, Serialize)]
+#[derive(Debug, Default, Serialize)]
 struct Output<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     id: Option<&'a str>,
@@ -301,23 +301,6 @@ struct Output<'a> {
     time_to_force: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     error: Option<String>,
-}
-
-impl Default for Output<'_> {
-    fn default() -> Self {
-        Self {
-            id: None,
-            accepted: None,
-            feedback: None,
-            result: None,
-            status: None,
-            rate: None,
-            phase: None,
-            time_to_contact: None,
-            time_to_force: None,
-            error: None,
-        }
-    }
 }
 
 fn emit(out: &mut impl Write, o: &Output<'_>) -> Result<()> {
