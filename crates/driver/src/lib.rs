@@ -181,7 +181,8 @@ impl<T: Read + Write + Send> Transport for T {}
 
 #[derive(Default)]
 struct State {
-    answers: VecDeque<Reply>,
+    /// Answers in arrival order, each with the number of statuses received before it.
+    answers: VecDeque<(Reply, u64)>,
     status: Option<DeviceStatus>,
     status_seq: u64,
     telemetry: Option<Telemetry>,
@@ -382,16 +383,20 @@ impl Gripper {
 
     /// Sends `cmd` and waits for its one answer.
     pub fn request(&self, cmd: Command) -> Result<Reply> {
+        self.request_seq(cmd).map(|(r, _)| r)
+    }
+
+    /// The answer and the number of statuses received before it (so that a goal reads only
+    /// the statuses sent after the device accepted it).
+    fn request_seq(&self, cmd: Command) -> Result<(Reply, u64)> {
         let _one = lock(&self.inner.request);
         if matches!(cmd, Command::Status) {
             let seq = lock(&self.inner.state).status_seq;
             send(&self.inner, &cmd)?;
             self.wait_for("Status", |s| (s.status_seq > seq).then_some(()))?;
-            return Ok(Reply::Status(
-                lock(&self.inner.state)
-                    .status
-                    .ok_or(Error::Closed("no status".into()))?,
-            ));
+            let s = lock(&self.inner.state);
+            let st = s.status.ok_or(Error::Closed("no status".into()))?;
+            return Ok((Reply::Status(st), s.status_seq));
         }
         send(&self.inner, &cmd)?;
         self.wait_for(kind_name(cmd.kind()), |s| s.answers.pop_front())
@@ -429,10 +434,14 @@ impl Gripper {
 
     /// Sends `cmd` and expects its acknowledgement.
     pub fn ack(&self, cmd: Command) -> Result<()> {
-        match self.request(cmd)? {
-            Reply::Ack(k) if k == cmd.kind() => Ok(()),
-            Reply::Error(e) => Err(Error::Device(e)),
-            other => Err(Error::Unexpected {
+        self.ack_seq(cmd).map(|_| ())
+    }
+
+    fn ack_seq(&self, cmd: Command) -> Result<u64> {
+        match self.request_seq(cmd)? {
+            (Reply::Ack(k), seq) if k == cmd.kind() => Ok(seq),
+            (Reply::Error(e), _) => Err(Error::Device(e)),
+            (other, _) => Err(Error::Unexpected {
                 got: format!("{other:?}"),
                 to: kind_name(cmd.kind()),
             }),
@@ -519,8 +528,7 @@ impl Gripper {
     }
 
     fn start(&self, cmd: Command, target: f64, before: DeviceStatus) -> Result<GraspHandle> {
-        let seq = lock(&self.inner.state).status_seq;
-        self.ack(cmd)?;
+        let seq = self.ack_seq(cmd)?;
         Ok(GraspHandle {
             inner: self.inner.clone(),
             target,
@@ -629,7 +637,10 @@ fn dispatch(inner: &Inner, reply: Reply) {
         }
         // Sent at boot, unasked.
         Reply::Ready { .. } => return,
-        other => s.answers.push_back(other),
+        other => {
+            let seq = s.status_seq;
+            s.answers.push_back((other, seq));
+        }
     }
     inner.changed.notify_all();
 }

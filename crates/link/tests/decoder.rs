@@ -42,6 +42,9 @@ fn command() -> impl Strategy<Value = Command> {
         Just(Command::ResetFault),
         Just(Command::Budget),
         any::<u16>().prop_map(|every| Command::TelemetryRate { every }),
+        any::<u32>().prop_map(|timeout_us| Command::Watchdog { timeout_us }),
+        Just(Command::Status),
+        Just(Command::Stop),
     ]
 }
 

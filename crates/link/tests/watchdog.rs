@@ -109,3 +109,14 @@ fn a_heartbeating_host_keeps_the_grasp_running_and_a_disarmed_watchdog_never_tri
     }
     assert!(!d.link_lost());
 }
+
+#[test]
+fn the_watchdog_keeps_the_device_within_the_images_state_budget() {
+    // crates/firmware-m4 checks size_of::<Device>() <= 1 KiB at compile time; the host's layout
+    // has the same field sizes and alignments (u64 aligned to 8 on both).
+    assert!(
+        core::mem::size_of::<Device>() <= 1024,
+        "{}",
+        core::mem::size_of::<Device>()
+    );
+}
