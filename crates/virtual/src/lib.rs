@@ -19,8 +19,9 @@
 //!
 //! **Several clients, one gripper.** A grasp or release a client starts is that client's goal
 //! until the sequencer leaves its active phases (Approach, Contact, ForceControl, Release, Lift,
-//! Place); meanwhile another client's `Grasp`, `Release` or `Stop` is refused as
-//! [`Refusal::Busy`]. `TelemetryRate` is per client (the server answers it). `Sample` frames are
+//! Place), and an object it grasped stays its own while held (Hold) until it releases it or
+//! disconnects (the device keeps holding: dropping the object would be worse); meanwhile
+//! another client's `Grasp`, `Release`, `Stop` or `Configure` is refused as [`Refusal::Busy`]. `TelemetryRate` is per client (the server answers it). `Sample` frames are
 //! refused as `Busy` (the server samples its own plant).
 //!
 //! **Faults.** A client that disconnects while it owns the active goal, or sends nothing for
@@ -653,6 +654,12 @@ impl DeviceLoop {
         self.pending = false;
     }
 
+    /// Whether the owner's goal is active, or the object it grasped is held.
+    fn claimed(&self) -> bool {
+        let phase = self.device.status().phase;
+        self.pending || active(phase) || (self.owner.is_some() && phase == Some(GraspPhase::Hold))
+    }
+
     fn on_event(&mut self, ev: Event) {
         match ev {
             Event::Connected(id, queue, queued) => {
@@ -714,8 +721,7 @@ impl DeviceLoop {
                 Reply::Status(self.status())
             }
             Command::Grasp { .. } | Command::Release | Command::Stop => {
-                let goal_active = self.pending || active(self.device.status().phase);
-                if goal_active && self.owner.is_some_and(|o| o != id) {
+                if self.claimed() && self.owner.is_some_and(|o| o != id) {
                     return busy(cmd.kind());
                 }
                 let (reply, _) = self.device.command(cmd, &mut NoMeter);
@@ -735,8 +741,7 @@ impl DeviceLoop {
                 reply
             }
             Command::Configure(s) => {
-                let goal_active = self.pending || active(self.device.status().phase);
-                if goal_active && self.owner.is_some_and(|o| o != id) {
+                if self.claimed() && self.owner.is_some_and(|o| o != id) {
                     return busy(CommandKind::Configure);
                 }
                 let (reply, _) = self.device.command(Command::Configure(s), &mut NoMeter);
@@ -862,7 +867,7 @@ impl DeviceLoop {
         }
         if self.pending {
             self.pending = false;
-        } else if self.owner.is_some() && !active(st.phase) {
+        } else if self.owner.is_some() && !active(st.phase) && st.phase != Some(GraspPhase::Hold) {
             self.owner = None;
         }
         let rd = self.plant.last_readings();

@@ -309,3 +309,33 @@ fn many_clients_each_get_every_result_once() {
     assert_eq!(results, vec![grasps; clients]);
     assert_eq!(s.stats().link_losses, 0);
 }
+
+#[test]
+fn a_held_object_belongs_to_its_client_until_it_releases_or_leaves() {
+    let s = server(Pace::Fast);
+    let (a, b) = (client(&s), client(&s));
+    let r = a
+        .grasp(0.0, 2.0, 0.5)
+        .unwrap()
+        .wait(Duration::from_secs(60))
+        .unwrap();
+    assert!(r.reached_goal);
+    assert!(is_busy(&b.grasp(0.0, 3.0, 0.5).err().unwrap()));
+    assert!(is_busy(&b.release().err().unwrap()));
+    // Still held, at A's force, motor off.
+    assert_eq!(b.status().unwrap().phase, Some(GraspPhase::Hold));
+    drop(a);
+    // A left while holding: no link loss (the device keeps holding), and B may take over.
+    let mut h = loop {
+        match b.release() {
+            Ok(h) => break h,
+            Err(e) if is_busy(&e) => std::thread::sleep(Duration::from_millis(5)),
+            Err(e) => panic!("{e}"),
+        }
+    };
+    assert_eq!(
+        h.wait(Duration::from_secs(60)).unwrap().phase,
+        Some(GraspPhase::Open)
+    );
+    assert_eq!(s.stats().link_losses, 0);
+}
