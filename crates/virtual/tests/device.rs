@@ -186,8 +186,9 @@ fn a_client_dropped_mid_grasp_leaves_the_motor_stopped_and_the_server_serving() 
     until("approach", Duration::from_secs(5), || {
         s.plant().command_duty > 0.0
     });
-    let t = Instant::now();
+    // Dropping the client joins its threads and closes the socket; the link is lost from then.
     drop(g);
+    let t = Instant::now();
     until("motor off", Duration::from_millis(250), || {
         s.plant().command_duty == 0.0
     });
