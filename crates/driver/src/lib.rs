@@ -185,6 +185,8 @@ struct State {
     answers: VecDeque<(Reply, u64)>,
     status: Option<DeviceStatus>,
     status_seq: u64,
+    /// The last [`HISTORY`] statuses with their sequence numbers.
+    history: VecDeque<(u64, DeviceStatus)>,
     telemetry: Option<Telemetry>,
     closed: Option<String>,
     subscribers: Vec<Sender<Telemetry>>,
@@ -622,6 +624,9 @@ fn read_loop(mut r: Box<dyn Transport>, inner: &Inner) {
     inner.changed.notify_all();
 }
 
+/// Statuses kept for goals that read them late.
+const HISTORY: usize = 256;
+
 fn dispatch(inner: &Inner, reply: Reply) {
     let mut s = lock(&inner.state);
     match reply {
@@ -634,6 +639,11 @@ fn dispatch(inner: &Inner, reply: Reply) {
         Reply::Status(st) => {
             s.status = Some(st);
             s.status_seq += 1;
+            let q = s.status_seq;
+            if s.history.len() == HISTORY {
+                s.history.pop_front();
+            }
+            s.history.push_back((q, st));
         }
         // Sent at boot, unasked.
         Reply::Ready { .. } => return,
@@ -670,18 +680,38 @@ impl GraspHandle {
         if let Some(r) = self.done {
             return Ok(Some(r));
         }
-        let (st, seq) = {
+        // Every status received since the last call, in order (the newest if older ones have
+        // left the bounded history), so that no phase is skipped however late the call.
+        let news: Vec<DeviceStatus> = {
             let s = lock(&self.inner.state);
             if let Some(why) = &s.closed {
                 return Err(Error::Closed(why.clone()));
             }
-            (s.status, s.status_seq)
+            let mut v: Vec<DeviceStatus> = s
+                .history
+                .iter()
+                .filter(|(q, _)| *q > self.seq)
+                .map(|(_, st)| *st)
+                .collect();
+            if v.is_empty()
+                && s.status_seq > self.seq
+                && let Some(st) = s.status
+            {
+                v.push(st);
+            }
+            self.seq = s.status_seq;
+            v
         };
-        let Some(st) = st else { return Ok(None) };
-        if seq == self.seq {
-            return Ok(None);
+        for st in news {
+            if let Some(r) = self.take(&st)? {
+                return Ok(Some(r));
+            }
         }
-        self.seq = seq;
+        Ok(None)
+    }
+
+    fn take(&mut self, st: &DeviceStatus) -> Result<Option<GraspResult>> {
+        let st = *st;
         check_fault(&st)?;
         if active(st.phase) {
             self.seen_active = true;

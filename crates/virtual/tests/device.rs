@@ -340,3 +340,17 @@ fn a_held_object_belongs_to_its_client_until_it_releases_or_leaves() {
     );
     assert_eq!(s.stats().link_losses, 0);
 }
+
+#[test]
+fn contact_is_detected_within_5_ms_of_the_plants_first_touch() {
+    // The latency contract, against the plant's own contact flag (simulated time).
+    let rows =
+        piezogrip_virtual::accuracy::run(&piezogrip_plant::Apparatus::rhino_xr1(), &[2.7], &[1.0])
+            .unwrap();
+    let r = rows[0];
+    assert!(r.reached_goal, "{r:?}");
+    let lat = r.detection_latency.unwrap();
+    assert!((0.0..=0.005).contains(&lat), "{lat} s");
+    // The film's spike comes first: contact is declared long before the force is reached.
+    assert!(r.time_to_contact.unwrap() < r.time_to_force.unwrap());
+}
