@@ -151,6 +151,10 @@ pub fn run(apparatus: &Apparatus, forces: &[f64], factors: &[f64]) -> Result<Vec
                     break;
                 }
             }
+            // Let the jaws come to rest: a grasp started while they still coast open reverses
+            // the gear through its backlash, and the film's spike can be taken for contact
+            // (seen as a negative detection latency when this pause is left out).
+            std::thread::sleep(HOLD);
         }
         drop(g);
         server.shutdown();
