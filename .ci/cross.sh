@@ -39,6 +39,8 @@ xbuild() { # crate dir, extra cargo args
 BOARD_FLASH_MAX=65536
 images=(
   "crates/firmware-m4|QEMU mps2-an386|piezogrip-firmware-m4"
+  # The board crate shares firmware-m4's target directory (its .cargo/config.toml), so that
+  # build-std's core is compiled once for both.
   "crates/firmware-stm32f4|STM32F407 board, 168 MHz|piezogrip-firmware-stm32f4"
 )
 for entry in "${images[@]}"; do
@@ -52,13 +54,13 @@ for entry in "${images[@]}"; do
   echo "== clippy: $dir"
   (cd "$dir" && CARGO=/usr/bin/cargo /usr/bin/cargo-clippy clippy -q --release --locked \
     -Z build-std=core --target thumbv7em-none-eabihf -- -D warnings)
-  elf="$dir/target/thumbv7em-none-eabihf/release/$bin"
+  elf="crates/firmware-m4/target/thumbv7em-none-eabihf/release/$bin"
   arm-none-eabi-size "$elf"
   echo "   ($dir: build + clippy $(($(date +%s) - start)) s)"
 done
 
 # Flash = what the linker places in the FLASH region's load image (size -A, bytes).
-flash=$(arm-none-eabi-size -A crates/firmware-stm32f4/target/thumbv7em-none-eabihf/release/piezogrip-firmware-stm32f4 |
+flash=$(arm-none-eabi-size -A crates/firmware-m4/target/thumbv7em-none-eabihf/release/piezogrip-firmware-stm32f4 |
   awk '$1==".vector_table"||$1==".text"||$1==".rodata"||$1==".data"{s+=$2} END{print s+0}')
 echo "== STM32F407 image flash: $flash B (.vector_table + .text + .rodata + .data; budget $BOARD_FLASH_MAX B)"
 if [ "$flash" -le 0 ] || [ "$flash" -gt "$BOARD_FLASH_MAX" ]; then

@@ -12,10 +12,11 @@ use std::path::PathBuf;
 
 use piezogrip_pil::budget::{is_library_routine, sizes, update_path};
 
-/// The board image as `.ci/cross.sh` builds it.
+/// The board image as `.ci/cross.sh` builds it (in firmware-m4's target directory, which the
+/// board crate shares).
 fn board_image() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../firmware-stm32f4/target/thumbv7em-none-eabihf/release/piezogrip-firmware-stm32f4")
+        .join("../firmware-m4/target/thumbv7em-none-eabihf/release/piezogrip-firmware-stm32f4")
 }
 
 /// The board's core clock, Hz (`SYSCLK_HZ` in the image).
