@@ -54,6 +54,8 @@ for entry in "${images[@]}"; do
   echo "== clippy: $dir"
   (cd "$dir" && CARGO=/usr/bin/cargo /usr/bin/cargo-clippy clippy -q --release --locked \
     -Z build-std=core --target thumbv7em-none-eabihf -- -D warnings)
+  # The host workspace's `cargo fmt --all` does not reach these excluded crates.
+  cargo fmt --check --manifest-path "$dir/Cargo.toml"
   elf="crates/firmware-m4/target/thumbv7em-none-eabihf/release/$bin"
   arm-none-eabi-size "$elf"
   echo "   ($dir: build + clippy $(($(date +%s) - start)) s)"

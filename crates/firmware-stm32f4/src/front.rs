@@ -18,7 +18,7 @@ use stm32f4xx_hal::rcc::Rcc;
 /// Full scale of a 12-bit conversion, counts.
 const FULL_SCALE: f32 = 4095.0;
 /// Sampling time per conversion: 112 ADC cycles (+ 12 for the conversion) at 21 MHz ≈ 5.9 µs,
-/// long enough for a source impedance of tens of kΩ (DS8626 eq. 1).
+/// generous for the op-amp outputs that drive both channels.
 const SAMPLE_TIME: SampleTime = SampleTime::Cycles_112;
 
 /// ADC1 with the gauge on PB0 (IN8) and the film on PB1 (IN9).

@@ -26,10 +26,11 @@
 //! | host link RX | PA3 | USART2_RX (AF7) | |
 //! | clock | PH0/PH1 | HSE 8 MHz crystal | PLL → SYSCLK = HCLK 168 MHz, APB1 42 MHz, APB2 84 MHz |
 //!
-//! ADC1 runs at PCLK2/4 = 21 MHz (≤ 36 MHz, DS8626 Table 67), 12 bits, 112-cycle sampling:
-//! about 5.9 µs per channel. Counts become volts as `counts × VDDA / 4095`, with VDDA (= VREF+ on
-//! the 100-pin package's board) measured once at start-up by the HAL against the internal
-//! reference VREFINT and its factory calibration (taken at VDDA = 3.3 V, RM0090 §13.10).
+//! ADC1 runs at PCLK2/4 = 21 MHz (the datasheet's limit is 36 MHz), 12 bits, 112-cycle
+//! sampling: (112 + 12) / 21 MHz ≈ 5.9 µs per channel. Counts become volts as
+//! `counts × VDDA / 4095`: the reference is VREF+, tied to VDDA on the board, and VDDA is
+//! measured once at start-up by the HAL from the internal reference VREFINT and its factory
+//! calibration value (taken at VDDA = 3.3 V).
 //!
 //! The panic handler puts the PWM compare to 0 and the driver's enable low (raw register writes:
 //! the peripherals may be borrowed by the code that panicked), sends `Reply::Halted` if the UART
