@@ -181,3 +181,43 @@ pub fn serde_to_py<'py, T: serde::Serialize>(
     let value = serde_json::to_value(v).map_err(|e| err("report", e))?;
     to_py(py, &value)
 }
+
+/// Runs `f` on a worker thread with the GIL released and answers Ctrl-C: every 50 ms the
+/// interpreter's thread takes the GIL back just long enough to run pending signal handlers, and
+/// an exception from one (`KeyboardInterrupt`) is returned at once. The abandoned computation
+/// cannot be stopped from outside (the library crates have no cancel hook on these paths): it
+/// runs to its end on its thread — every one is bounded by the caller's cost checks — and its
+/// result is dropped. A panic on the worker becomes a `RuntimeError`.
+pub fn interruptible<T: Send + 'static>(
+    py: Python<'_>,
+    what: &str,
+    f: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    use std::sync::mpsc::{RecvTimeoutError, sync_channel};
+    use std::time::Duration;
+    let (tx, mut rx) = sync_channel(1);
+    std::thread::Builder::new()
+        .name(format!("piezogrip-{what}"))
+        .spawn(move || {
+            let _ = tx.send(f());
+        })
+        .map_err(|e| {
+            pyo3::exceptions::PyRuntimeError::new_err(format!("{what}: no worker thread: {e}"))
+        })?;
+    loop {
+        let (back, got) = py.detach(move || {
+            let got = rx.recv_timeout(Duration::from_millis(50));
+            (rx, got)
+        });
+        rx = back;
+        match got {
+            Ok(v) => return Ok(v),
+            Err(RecvTimeoutError::Timeout) => py.check_signals()?,
+            Err(RecvTimeoutError::Disconnected) => {
+                return Err(pyo3::exceptions::PyRuntimeError::new_err(format!(
+                    "{what}: the computation panicked (a bug: please report it)"
+                )));
+            }
+        }
+    }
+}

@@ -1,6 +1,6 @@
 //! The gripper: the apparatus, the simulator's scenarios, the tuner, sweeps and identification.
 
-use crate::args::{bad, err, finite, finite_opt, floats, pair, serde_to_py};
+use crate::args::{bad, err, finite, finite_opt, floats, interruptible, pair, serde_to_py};
 use crate::lti::{PyTf, as_tf};
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
@@ -207,9 +207,10 @@ fn simulate<'py>(
         setpoint: finite_opt(setpoint, "setpoint")?,
         controller,
     };
-    let out = py
-        .detach(move || piezogrip_sim::run_scenario(&app, sc, &opts))
-        .map_err(|e| err("simulate", e))?;
+    let out = interruptible(py, "simulate", move || {
+        piezogrip_sim::run_scenario(&app, sc, &opts)
+    })?
+    .map_err(|e| err("simulate", e))?;
     let d = PyDict::new(py);
     let tr = &out.trace;
     let td = PyDict::new(py);
@@ -357,8 +358,7 @@ fn tune<'py>(
         RiseTimeLimits,
         SettlingTimeThreshold,
     )?;
-    let out = py
-        .detach(move || piezogrip_tune::tune_linear(&p))
+    let out = interruptible(py, "tune", move || piezogrip_tune::tune_linear(&p))?
         .map_err(|e| err("tune", e))?;
     let d = PyDict::new(py);
     d.set_item("gain", out.best.gain)?;
@@ -587,13 +587,12 @@ fn identify_plant<'py>(
         remove_offset,
         ..StepOptions::default()
     };
-    let report = py
-        .detach(move || {
-            let rec = Record::from_samples(tv, uv, yv)?;
-            let step = StepRecord::from_record(&rec, &step_opts)?;
-            piezogrip_ident::fit_plant(&[step], &opts)
-        })
-        .map_err(|e| err("identify_plant", e))?;
+    let report = interruptible(py, "identify_plant", move || {
+        let rec = Record::from_samples(tv, uv, yv)?;
+        let step = StepRecord::from_record(&rec, &step_opts)?;
+        piezogrip_ident::fit_plant(&[step], &opts)
+    })?
+    .map_err(|e| err("identify_plant", e))?;
     let s = report.summary();
     let d = serde_to_py(py, s)?.cast_into::<PyDict>()?;
     let g = s

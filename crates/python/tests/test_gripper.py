@@ -189,3 +189,20 @@ def test_ctrl_c_interrupts_a_sweep():
         pg.sweep(np.linspace(50, 1200, 2000), np.linspace(0, 80, 200))  # ~400k points
     assert time.perf_counter() - t0 < 5.0
     timer.join()
+
+
+def test_ctrl_c_interrupts_a_long_simulation():
+    # simulate: 10 minutes of simulated impact test takes far longer than the 0.2 s to the signal.
+    calls = [
+        lambda: pg.simulate("impact", t_end=600.0),
+        lambda: pg.simulate("force-step", t_end=600.0, controller="digital"),
+    ]
+    for call in calls:
+        timer = threading.Timer(0.2, lambda: os.kill(os.getpid(), signal.SIGINT))
+        t0 = time.perf_counter()
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            call()
+        # Answered within a few polls of 50 ms, not at the end of the computation.
+        assert time.perf_counter() - t0 < 2.0
+        timer.join()
