@@ -7,6 +7,7 @@
 //! Nothing here computes control math: every number comes from `lti`, `thesis`, `sim`, `tune` or
 //! `reproduce`.
 
+use crate::budget::{self, Deadline, Limits};
 use crate::error::{Error, Result};
 use crate::params::{Bounds, LOOP_PARAMS, Params, RATE_GAIN};
 use axum::Router;
@@ -23,7 +24,10 @@ use piezogrip_lti::{
 use piezogrip_plot::{Figure, LinePlot, Panel, RefLine, Size, Trace, render_svg};
 use piezogrip_sim::{ControllerChoice, Outcome, Scenario, ScenarioOptions, run_scenario};
 use piezogrip_thesis::{ForceLoop, LoopKind};
-use piezogrip_tune::{Constraint, GainBox, Objective, Problem, tune_linear};
+use piezogrip_tune::{
+    Constraint, Evaluator, GainBox, Metrics, Objective, Outcome as TuneOutcome, Problem, Settings,
+    search,
+};
 use serde_json::{Value, json};
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -31,6 +35,9 @@ use tokio::sync::Semaphore;
 
 /// Heavy jobs (simulate, tune, reproduce) allowed to run at once.
 pub const HEAVY_JOBS: usize = 2;
+/// Light jobs (step, locus, margins, drawing) allowed to run at once; more wait (asynchronously)
+/// for a permit, so 200 clients do not become 200 worker threads.
+pub const LIGHT_JOBS: usize = 8;
 /// Simulations kept by their options, so the page's JSON and SVG requests run one simulation.
 const SIMULATION_CACHE: usize = 4;
 /// Points of a step response drawn in an SVG (the metrics use the full default grid).
@@ -46,47 +53,75 @@ const FIGURE: Size = Size::new(760, 460);
 pub(crate) struct AppState(Arc<Inner>);
 
 struct Inner {
-    heavy: Semaphore,
+    limits: Limits,
+    heavy: Arc<Semaphore>,
+    light: Arc<Semaphore>,
     reproduction: OnceLock<Result<Bytes>>,
     simulations: Mutex<VecDeque<(String, Arc<Outcome>)>>,
 }
 
 impl AppState {
-    fn new() -> Self {
+    fn new(limits: Limits) -> Self {
         Self(Arc::new(Inner {
-            heavy: Semaphore::new(HEAVY_JOBS),
+            limits,
+            heavy: Arc::new(Semaphore::new(HEAVY_JOBS)),
+            light: Arc::new(Semaphore::new(LIGHT_JOBS)),
             reproduction: OnceLock::new(),
             simulations: Mutex::new(VecDeque::new()),
         }))
     }
+
+    fn limits(&self) -> Limits {
+        self.0.limits
+    }
+
+    /// A deadline for a request arriving now.
+    fn deadline(&self) -> Deadline {
+        Deadline::after(self.0.limits.deadline)
+    }
 }
 
-pub(crate) fn router() -> Router {
-    Router::new()
-        .route("/step", get(step_json))
-        .route("/step.svg", get(step_svg))
-        .route("/rlocus", get(rlocus_json))
-        .route("/rlocus.svg", get(rlocus_svg))
-        .route("/margins", get(margins_json))
-        .route("/simulate", get(simulate_json))
-        .route("/simulate.svg", get(simulate_svg))
-        .route("/tune", get(tune_json))
-        .route("/reproduce", get(reproduce_json))
-        .fallback(not_found)
-        .with_state(AppState::new())
+/// Declares the routes once: the router is built from the same list that the 404 answer, the
+/// OpenAPI test and [`crate::routes`] read, so none of them can miss a route.
+macro_rules! routes {
+    ($($path:literal => $handler:expr,)*) => {
+        /// Every route under `/api`, as served.
+        pub(crate) const ENDPOINTS: &[&str] = &[$(concat!("/api", $path)),*];
+
+        pub(crate) fn router(limits: Limits) -> Router {
+            Router::new()
+                $(.route($path, get($handler)))*
+                .fallback(not_found)
+                .with_state(AppState::new(limits))
+        }
+    };
 }
 
-const ENDPOINTS: [&str; 9] = [
-    "/api/step",
-    "/api/step.svg",
-    "/api/rlocus",
-    "/api/rlocus.svg",
-    "/api/margins",
-    "/api/simulate",
-    "/api/simulate.svg",
-    "/api/tune",
-    "/api/reproduce",
-];
+routes! {
+    "/step" => step_json,
+    "/step.svg" => step_svg,
+    "/rlocus" => rlocus_json,
+    "/rlocus.svg" => rlocus_svg,
+    "/margins" => margins_json,
+    "/simulate" => simulate_json,
+    "/simulate.svg" => simulate_svg,
+    "/tune" => tune_json,
+    "/reproduce" => reproduce_json,
+    "/openapi.json" => openapi_json,
+}
+
+/// The OpenAPI 3.1 document of this API, written by hand (`assets/openapi.json`) and checked
+/// against the router by `tests/openapi.rs`.
+const OPENAPI: &str = include_str!("../assets/openapi.json");
+
+async fn openapi_json(RawQuery(q): RawQuery) -> Response {
+    if let Err(e) = params(&q, &[]) {
+        return e.into_response();
+    }
+    static DOC: OnceLock<String> = OnceLock::new();
+    let doc = DOC.get_or_init(|| OPENAPI.replace("{{VERSION}}", env!("CARGO_PKG_VERSION")));
+    ([(header::CONTENT_TYPE, "application/json")], doc.as_str()).into_response()
+}
 
 async fn not_found(uri: OriginalUri) -> Response {
     (
@@ -103,25 +138,52 @@ async fn not_found(uri: OriginalUri) -> Response {
 // ---------------------------------------------------------------------------------------------
 // Plumbing
 
-/// Runs `f` on the blocking pool; a panic inside is this crate's bug (500), never the user's.
-async fn blocking<T: Send + 'static>(f: impl FnOnce() -> Result<T> + Send + 'static) -> Result<T> {
-    tokio::task::spawn_blocking(f)
-        .await
-        .map_err(|e| Error::Internal(format!("worker failed: {e}")))?
+/// Which workers a job runs on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Pool {
+    /// Step responses, loci, margins, drawing: [`LIGHT_JOBS`] at once.
+    Light,
+    /// Simulations, tuning, the reproduction: [`HEAVY_JOBS`] at once.
+    Heavy,
 }
 
-/// [`blocking`] behind one of the [`HEAVY_JOBS`] permits.
-async fn heavy<T: Send + 'static>(
+/// Runs `f` on the blocking pool with one of `pool`'s permits, under `deadline`: no free permit
+/// before the deadline is [`Error::Busy`] (503), work still running at the deadline is cancelled
+/// through the deadline's flag and answered [`Error::DeadlineExceeded`] (504). The permit moves
+/// into the worker and is released only when `f` returns, so a request that timed out never
+/// frees its place while its work still runs. A panic inside is this crate's bug (500).
+async fn run<T: Send + 'static>(
     state: &AppState,
-    f: impl FnOnce() -> Result<T> + Send + 'static,
+    pool: Pool,
+    what: &'static str,
+    deadline: &Deadline,
+    f: impl FnOnce(&Deadline) -> Result<T> + Send + 'static,
 ) -> Result<T> {
-    let _permit = state
-        .0
-        .heavy
-        .acquire()
-        .await
-        .map_err(|_| Error::Internal("the job queue is closed".into()))?;
-    blocking(f).await
+    let seconds = state.limits().deadline.as_secs_f64();
+    let semaphore = match pool {
+        Pool::Light => state.0.light.clone(),
+        Pool::Heavy => state.0.heavy.clone(),
+    };
+    let permit = match tokio::time::timeout(deadline.remaining(), semaphore.acquire_owned()).await {
+        Ok(Ok(permit)) => permit,
+        Ok(Err(_)) => return Err(Error::Internal("the job queue is closed".into())),
+        Err(_) => return Err(Error::Busy { deadline: seconds }),
+    };
+    let work = deadline.clone();
+    let handle = tokio::task::spawn_blocking(move || {
+        let _permit = permit;
+        f(&work)
+    });
+    match tokio::time::timeout(deadline.remaining(), handle).await {
+        Ok(joined) => joined.map_err(|e| Error::Internal(format!("worker failed: {e}")))?,
+        Err(_) => {
+            deadline.cancel();
+            Err(Error::DeadlineExceeded {
+                what,
+                deadline: seconds,
+            })
+        }
+    }
 }
 
 fn json_response(result: Result<Value>) -> Response {
@@ -196,7 +258,9 @@ struct StepAnalysis {
     info: StepInfo,
 }
 
-fn step_analysis(p: &Params) -> Result<StepAnalysis> {
+/// The analysis, after checking its cost: the grid's samples and the `drawn` samples of the
+/// answer, for every state of the closed loop.
+fn step_analysis(p: &Params, limits: &Limits, drawn: usize) -> Result<StepAnalysis> {
     let fl = p.force_loop()?;
     let t_end = p.optional_number("t_end", &T_END)?;
     let lti = Error::from_lti("step response", fl.gain, fl.rate_gain);
@@ -209,6 +273,12 @@ fn step_analysis(p: &Params) -> Result<StepAnalysis> {
         // The default step, unless that would exceed the grid's point limit.
         Some(t) => TimeGrid::try_new(t, default.dt().min(t / 10.0).max(t / 1e6)).map_err(&lti)?,
     };
+    budget::step(
+        grid.len() + drawn,
+        model.poles().len(),
+        if t_end.is_some() { "t_end" } else { "plant" },
+    )
+    .check(limits)?;
     let info = step_info_on(&model, &grid, &StepInfoOptions::default()).map_err(&lti)?;
     Ok(StepAnalysis {
         fl,
@@ -232,60 +302,74 @@ fn samples(s: &StepAnalysis, n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
 
 const STEP_EXTRA: [&str; 2] = ["t_end", "points"];
 
-async fn step_json(RawQuery(q): RawQuery) -> Response {
+async fn step_json(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
+    let limits = state.limits();
     json_response(
-        blocking(move || {
-            let p = params(&q, &with_loop(&STEP_EXTRA))?;
-            let points = p.number("points", Some(1000.0), &POINTS)?;
-            if points.fract() != 0.0 {
-                return Err(Error::bad(
-                    "points",
-                    p.raw("points").unwrap_or(""),
-                    "not a whole number",
-                    POINTS.expected,
-                ));
-            }
-            let s = step_analysis(&p)?;
-            let (time, output) = samples(&s, points as usize)?;
-            let poles = damp(s.model.poles());
-            Ok(json!({
-                "stable": true,
-                "loop": s.fl.kind.name(),
-                "gain": s.fl.gain,
-                "rate_gain": s.fl.rate_gain,
-                "closed_loop": s.closed_loop.to_string(),
-                "poles": poles.iter().map(pole_json).collect::<Vec<_>>(),
-                "dominant": dominant_pair(s.model.poles()).as_ref().map(pole_json),
-                "step_info": s.info,
-                "grid": {"t_end": s.grid.t_end(), "dt": s.grid.dt(), "points": s.grid.len()},
-                "series": {"time": time, "output": output},
-            }))
-        })
+        run(
+            &state,
+            Pool::Light,
+            "step response",
+            &state.deadline(),
+            move |_| {
+                let p = params(&q, &with_loop(&STEP_EXTRA))?;
+                let points = p.number("points", Some(1000.0), &POINTS)?;
+                if points.fract() != 0.0 {
+                    return Err(Error::bad(
+                        "points",
+                        p.raw("points").unwrap_or(""),
+                        "not a whole number",
+                        POINTS.expected,
+                    ));
+                }
+                let s = step_analysis(&p, &limits, points as usize)?;
+                let (time, output) = samples(&s, points as usize)?;
+                let poles = damp(s.model.poles());
+                Ok(json!({
+                    "stable": true,
+                    "loop": s.fl.kind.name(),
+                    "gain": s.fl.gain,
+                    "rate_gain": s.fl.rate_gain,
+                    "closed_loop": s.closed_loop.to_string(),
+                    "poles": poles.iter().map(pole_json).collect::<Vec<_>>(),
+                    "dominant": dominant_pair(s.model.poles()).as_ref().map(pole_json),
+                    "step_info": s.info,
+                    "grid": {"t_end": s.grid.t_end(), "dt": s.grid.dt(), "points": s.grid.len()},
+                    "series": {"time": time, "output": output},
+                }))
+            },
+        )
         .await,
     )
 }
 
-async fn step_svg(RawQuery(q): RawQuery) -> Response {
+async fn step_svg(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
+    let limits = state.limits();
     svg_response(
-        blocking(move || {
-            let p = params(&q, &with_loop(&["t_end"]))?;
-            let s = step_analysis(&p)?;
-            let (t, y) = samples(&s, PLOT_POINTS)?;
-            let figure = piezogrip_plot::presets::step(
-                &format!("Closed-loop step response ({})", figure_name(s.fl.kind)),
-                &format!("K = {}, ℓ = {}", s.fl.gain, s.fl.rate_gain),
-                t,
-                y,
-                s.steady_state,
-            );
-            let figure = match figure {
-                Figure::Line(plot) => plot
-                    .x_marker(RefLine::new(s.info.settling_time, "settling time (2 %)"))
-                    .into(),
-                other => other,
-            };
-            draw(&figure, FIGURE)
-        })
+        run(
+            &state,
+            Pool::Light,
+            "step response",
+            &state.deadline(),
+            move |_| {
+                let p = params(&q, &with_loop(&["t_end"]))?;
+                let s = step_analysis(&p, &limits, PLOT_POINTS)?;
+                let (t, y) = samples(&s, PLOT_POINTS)?;
+                let figure = piezogrip_plot::presets::step(
+                    &format!("Closed-loop step response ({})", figure_name(s.fl.kind)),
+                    &format!("K = {}, ℓ = {}", s.fl.gain, s.fl.rate_gain),
+                    t,
+                    y,
+                    s.steady_state,
+                );
+                let figure = match figure {
+                    Figure::Line(plot) => plot
+                        .x_marker(RefLine::new(s.info.settling_time, "settling time (2 %)"))
+                        .into(),
+                    other => other,
+                };
+                draw(&figure, FIGURE)
+            },
+        )
         .await,
     )
 }
@@ -309,7 +393,7 @@ struct LocusData {
     current: Vec<C64>,
 }
 
-fn locus_data(p: &Params) -> Result<LocusData> {
+fn locus_data(p: &Params, limits: &Limits) -> Result<LocusData> {
     let fl = p.force_loop()?;
     let gain_max = p.number("gain_max", Some((1.5 * fl.gain).max(1500.0)), &GAIN_MAX)?;
     let lti = Error::from_lti("root locus", fl.gain, fl.rate_gain);
@@ -318,6 +402,7 @@ fn locus_data(p: &Params) -> Result<LocusData> {
         .map(|i| gain_max * (i as f64 / LOCUS_GAINS as f64).powi(2))
         .collect();
     let (a, b) = fl.locus_polys();
+    budget::locus(gains.len(), a.degree().max(b.degree())).check(limits)?;
     let rl = root_locus(&a, &b, &gains).map_err(&lti)?;
     let features = locus_features(&a, &b).map_err(&lti)?;
     let current = fl.characteristic().roots().map_err(&lti)?;
@@ -331,22 +416,29 @@ fn locus_data(p: &Params) -> Result<LocusData> {
     })
 }
 
-async fn rlocus_json(RawQuery(q): RawQuery) -> Response {
+async fn rlocus_json(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
+    let limits = state.limits();
     json_response(
-        blocking(move || {
-            let p = params(&q, &with_loop(&["gain_max"]))?;
-            let d = locus_data(&p)?;
-            let pairs = |v: &[C64]| v.iter().map(pair).collect::<Vec<_>>();
-            Ok(json!({
-                "loop": d.fl.kind.name(),
-                "rate_gain": d.fl.rate_gain,
-                "gains": d.gains,
-                "branches": d.branches.iter().map(|b| pairs(b)).collect::<Vec<_>>(),
-                "features": d.features,
-                "gain": d.fl.gain,
-                "current": pairs(&d.current),
-            }))
-        })
+        run(
+            &state,
+            Pool::Light,
+            "root locus",
+            &state.deadline(),
+            move |_| {
+                let p = params(&q, &with_loop(&["gain_max"]))?;
+                let d = locus_data(&p, &limits)?;
+                let pairs = |v: &[C64]| v.iter().map(pair).collect::<Vec<_>>();
+                Ok(json!({
+                    "loop": d.fl.kind.name(),
+                    "rate_gain": d.fl.rate_gain,
+                    "gains": d.gains,
+                    "branches": d.branches.iter().map(|b| pairs(b)).collect::<Vec<_>>(),
+                    "features": d.features,
+                    "gain": d.fl.gain,
+                    "current": pairs(&d.current),
+                }))
+            },
+        )
         .await,
     )
 }
@@ -360,57 +452,64 @@ enum View {
     All,
 }
 
-async fn rlocus_svg(RawQuery(q): RawQuery) -> Response {
+async fn rlocus_svg(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
+    let limits = state.limits();
     svg_response(
-        blocking(move || {
-            let p = params(&q, &with_loop(&["gain_max", "view"]))?;
-            let view = p.choice(
-                "view",
-                View::Dominant,
-                &[("dominant", View::Dominant), ("all", View::All)],
-            )?;
-            let d = locus_data(&p)?;
-            let branches = d
-                .branches
-                .iter()
-                .map(|b| b.iter().filter(|z| z.re.is_finite()).map(pair).collect())
-                .collect();
-            let mut figure = piezogrip_plot::presets::locus(
-                &format!(
-                    "Root locus against K — ℓ = {} ({})",
-                    d.fl.rate_gain,
-                    figure_name(d.fl.kind)
-                ),
-                &format!("K ∈ [0, {}]", d.gain_max),
-                branches,
-                d.features.poles.iter().map(pair).collect(),
-                d.features.zeros.iter().map(pair).collect(),
-                vec![(
-                    format!("K = {}", d.fl.gain),
-                    d.current.iter().map(pair).collect(),
-                )],
-                None,
-            );
-            if view == View::Dominant
-                && let Figure::RootLocus(plot) = figure
-            {
-                let lti = Error::from_lti("root locus", d.fl.gain, d.fl.rate_gain);
-                let mut reach = d.fl.plant.poles().map_err(&lti)?;
-                reach.extend(d.fl.plant.zeros().map_err(&lti)?);
-                let mut r = reach.iter().map(|z| z.norm()).fold(0.0_f64, f64::max);
-                if let Some(dom) = dominant_pair(&d.current) {
-                    r = r.max(1.15 * dom.natural_frequency);
+        run(
+            &state,
+            Pool::Light,
+            "root locus",
+            &state.deadline(),
+            move |_| {
+                let p = params(&q, &with_loop(&["gain_max", "view"]))?;
+                let view = p.choice(
+                    "view",
+                    View::Dominant,
+                    &[("dominant", View::Dominant), ("all", View::All)],
+                )?;
+                let d = locus_data(&p, &limits)?;
+                let branches = d
+                    .branches
+                    .iter()
+                    .map(|b| b.iter().filter(|z| z.re.is_finite()).map(pair).collect())
+                    .collect();
+                let mut figure = piezogrip_plot::presets::locus(
+                    &format!(
+                        "Root locus against K — ℓ = {} ({})",
+                        d.fl.rate_gain,
+                        figure_name(d.fl.kind)
+                    ),
+                    &format!("K ∈ [0, {}]", d.gain_max),
+                    branches,
+                    d.features.poles.iter().map(pair).collect(),
+                    d.features.zeros.iter().map(pair).collect(),
+                    vec![(
+                        format!("K = {}", d.fl.gain),
+                        d.current.iter().map(pair).collect(),
+                    )],
+                    None,
+                );
+                if view == View::Dominant
+                    && let Figure::RootLocus(plot) = figure
+                {
+                    let lti = Error::from_lti("root locus", d.fl.gain, d.fl.rate_gain);
+                    let mut reach = d.fl.plant.poles().map_err(&lti)?;
+                    reach.extend(d.fl.plant.zeros().map_err(&lti)?);
+                    let mut r = reach.iter().map(|z| z.norm()).fold(0.0_f64, f64::max);
+                    if let Some(dom) = dominant_pair(&d.current) {
+                        r = r.max(1.15 * dom.natural_frequency);
+                    }
+                    if !(r.is_finite() && r > 0.0) {
+                        r = 1.0;
+                    }
+                    // For eq. (3) this is the window of the report's Fig. 26: −170…25 × ±130.
+                    let ((x0, x1), (y0, y1)) = piezogrip_plot::presets::locus_window(r)
+                        .unwrap_or(((-1.7, 0.25), (-1.3, 1.3)));
+                    figure = plot.x_range(x0, x1).y_range(y0, y1).into();
                 }
-                if !(r.is_finite() && r > 0.0) {
-                    r = 1.0;
-                }
-                // For eq. (3) this is the window of the report's Fig. 26: −170…25 × ±130.
-                let ((x0, x1), (y0, y1)) =
-                    piezogrip_plot::presets::locus_window(r).unwrap_or(((-1.7, 0.25), (-1.3, 1.3)));
-                figure = plot.x_range(x0, x1).y_range(y0, y1).into();
-            }
-            draw(&figure, Size::new(760, 500))
-        })
+                draw(&figure, Size::new(760, 500))
+            },
+        )
         .await,
     )
 }
@@ -418,35 +517,43 @@ async fn rlocus_svg(RawQuery(q): RawQuery) -> Response {
 // ---------------------------------------------------------------------------------------------
 // Margins
 
-async fn margins_json(RawQuery(q): RawQuery) -> Response {
+async fn margins_json(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
+    let limits = state.limits();
     json_response(
-        blocking(move || {
-            let p = params(&q, &LOOP_PARAMS)?;
-            let fl = p.force_loop()?;
-            let lti = Error::from_lti("margins", fl.gain, fl.rate_gain);
-            let l = fl.loop_transfer().map_err(&lti)?;
-            let m = margins(&l).map_err(&lti)?;
-            let (a, b) = fl.locus_polys();
-            let scale = fl.gain.max(1.0);
-            let range = stability_range(&a, &b, 1e-6 * scale, 1e6 * scale).map_err(&lti)?;
-            let stable = routh(&fl.characteristic()).map_err(&lti)?.is_stable();
-            Ok(json!({
-                "loop": fl.kind.name(),
-                "gain": fl.gain,
-                "rate_gain": fl.rate_gain,
-                "stable": stable,
-                "loop_transfer": l.to_string(),
-                "gain_margin": m.gain_margin,
-                "gain_margin_db": m.gain_margin_db,
-                "phase_margin": m.phase_margin,
-                "phase_crossover": m.phase_crossover,
-                "gain_crossover": m.gain_crossover,
-                "phase_crossovers": m.phase_crossovers,
-                "gain_crossovers": m.gain_crossovers,
-                "critical_gain": range.and_then(|r| r.upper),
-                "stability_range": range,
-            }))
-        })
+        run(
+            &state,
+            Pool::Light,
+            "margins",
+            &state.deadline(),
+            move |_| {
+                let p = params(&q, &LOOP_PARAMS)?;
+                let fl = p.force_loop()?;
+                budget::margins(fl.characteristic().degree()).check(&limits)?;
+                let lti = Error::from_lti("margins", fl.gain, fl.rate_gain);
+                let l = fl.loop_transfer().map_err(&lti)?;
+                let m = margins(&l).map_err(&lti)?;
+                let (a, b) = fl.locus_polys();
+                let scale = fl.gain.max(1.0);
+                let range = stability_range(&a, &b, 1e-6 * scale, 1e6 * scale).map_err(&lti)?;
+                let stable = routh(&fl.characteristic()).map_err(&lti)?.is_stable();
+                Ok(json!({
+                    "loop": fl.kind.name(),
+                    "gain": fl.gain,
+                    "rate_gain": fl.rate_gain,
+                    "stable": stable,
+                    "loop_transfer": l.to_string(),
+                    "gain_margin": m.gain_margin,
+                    "gain_margin_db": m.gain_margin_db,
+                    "phase_margin": m.phase_margin,
+                    "phase_crossover": m.phase_crossover,
+                    "gain_crossover": m.gain_crossover,
+                    "phase_crossovers": m.phase_crossovers,
+                    "gain_crossovers": m.gain_crossovers,
+                    "critical_gain": range.and_then(|r| r.upper),
+                    "stability_range": range,
+                }))
+            },
+        )
         .await,
     )
 }
@@ -463,7 +570,7 @@ const SIM_PARAMS: [&str; 10] = [
     "sample_rate",
     "t_end",
     "seed",
-    "voltage",
+    "volts",
     "gap",
 ];
 const SAMPLE_RATE: Bounds = Bounds {
@@ -535,7 +642,7 @@ impl SimRequest {
             },
         )?;
         let seed = p.unsigned("seed", 0, "a non-negative integer (noise seed)")?;
-        let voltage = p.optional_number("voltage", &VOLTAGE)?;
+        let voltage = p.optional_number("volts", &VOLTAGE)?;
         let gap = p.optional_number("gap", &GAP)?;
         let controller = if firmware {
             ControllerChoice::Firmware {
@@ -560,6 +667,19 @@ impl SimRequest {
             law,
             sample_rate: firmware.then_some(hz),
         })
+    }
+
+    /// What the run would cost: its simulated duration at the apparatus's integrator step
+    /// (`dc-response` runs its dwell at each of the 54 levels of its two sweeps).
+    fn cost(&self, apparatus: &piezogrip_plant::Apparatus) -> budget::Cost {
+        let t_end = self.options.t_end.unwrap_or(self.scenario.default_t_end());
+        let simulated = match self.scenario {
+            Scenario::DcResponse => {
+                2.0 * piezogrip_sim::scenarios::dc_levels().len() as f64 * t_end
+            }
+            _ => t_end,
+        };
+        budget::simulation(simulated, apparatus.simulation.dt)
     }
 
     /// The cache key: everything that determines the (deterministic) run.
@@ -607,9 +727,15 @@ fn sim_error(r: &SimRequest) -> impl Fn(piezogrip_sim::Error) -> Error + '_ {
     }
 }
 
-async fn simulation(state: &AppState, q: Option<String>) -> Result<(SimRequest, Arc<Outcome>)> {
+async fn simulation(
+    state: &AppState,
+    q: Option<String>,
+    deadline: &Deadline,
+) -> Result<(SimRequest, Arc<Outcome>)> {
     let p = params(&q, &SIM_PARAMS)?;
     let request = SimRequest::parse(&p)?;
+    let apparatus = piezogrip_plant::Apparatus::rhino_xr1();
+    request.cost(&apparatus).check(&state.limits())?;
     let key = request.key();
     let cached = {
         let cache = state
@@ -625,8 +751,7 @@ async fn simulation(state: &AppState, q: Option<String>) -> Result<(SimRequest, 
     if let Some(outcome) = cached {
         return Ok((request, outcome));
     }
-    let (request, outcome) = heavy(state, move || {
-        let apparatus = piezogrip_plant::Apparatus::rhino_xr1();
+    let (request, outcome) = run(state, Pool::Heavy, "simulation", deadline, move |_| {
         let outcome = run_scenario(&apparatus, request.scenario, &request.options)
             .map_err(sim_error(&request))?;
         Ok((request, Arc::new(outcome)))
@@ -647,30 +772,34 @@ async fn simulation(state: &AppState, q: Option<String>) -> Result<(SimRequest, 
 }
 
 async fn simulate_json(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
-    json_response(simulation(&state, q).await.map(|(r, o)| {
-        json!({
-            "scenario": o.scenario,
-            "power_stage": o.power_stage,
-            "controller": o.controller,
-            "step_time": o.step_time,
-            "first_contact_time": o.first_contact_time,
-            "summary": o.summary,
-            "dc_curve": o.dc_curve,
-            "trace_rows": o.trace.len(),
-            "options": {
-                "scenario": r.scenario.name(),
-                "gain": r.options.gain,
-                "rate_gain": r.options.rate_gain,
-                "loop": r.law.name(),
-                "controller": r.options.controller,
-                "sample_rate": r.sample_rate,
-                "t_end": r.options.t_end.unwrap_or(r.scenario.default_t_end()),
-                "seed": r.options.seed,
-                "voltage": r.options.voltage,
-                "gap": r.options.gap,
-            },
-        })
-    }))
+    json_response(
+        simulation(&state, q, &state.deadline())
+            .await
+            .map(|(r, o)| {
+                json!({
+                    "scenario": o.scenario,
+                    "power_stage": o.power_stage,
+                    "controller": o.controller,
+                    "step_time": o.step_time,
+                    "first_contact_time": o.first_contact_time,
+                    "summary": o.summary,
+                    "dc_curve": o.dc_curve,
+                    "trace_rows": o.trace.len(),
+                    "options": {
+                        "scenario": r.scenario.name(),
+                        "gain": r.options.gain,
+                        "rate_gain": r.options.rate_gain,
+                        "loop": r.law.name(),
+                        "controller": r.options.controller,
+                        "sample_rate": r.sample_rate,
+                        "t_end": r.options.t_end.unwrap_or(r.scenario.default_t_end()),
+                        "seed": r.options.seed,
+                        "volts": r.options.voltage,
+                        "gap": r.options.gap,
+                    },
+                })
+            }),
+    )
 }
 
 /// Thins `(t, y)` to at most `2·buckets` points, keeping each bucket's smallest and largest
@@ -718,13 +847,14 @@ fn thinned(label: &str, t: &[f64], y: &[f64]) -> Trace {
 }
 
 async fn simulate_svg(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
-    let run = match simulation(&state, q).await {
-        Ok(run) => run,
+    let deadline = state.deadline();
+    let done = match simulation(&state, q, &deadline).await {
+        Ok(done) => done,
         Err(e) => return e.into_response(),
     };
     svg_response(
-        blocking(move || {
-            let (r, o) = run;
+        run(&state, Pool::Light, "drawing", &deadline, move |_| {
+            let (r, o) = done;
             let tr = &o.trace;
             let controller = match r.sample_rate {
                 Some(hz) => format!("firmware at {hz} Hz"),
@@ -868,16 +998,82 @@ fn tune_error(e: piezogrip_tune::Error) -> Error {
     }
 }
 
+/// What a tune of `problem` would cost: the loop's order and the step grid of the box's middle
+/// point (the grid every evaluation builds is set by the loop's poles; 2,000 samples where the
+/// middle is unstable).
+fn tune_cost(problem: &Problem) -> budget::Cost {
+    let (k0, k1) = problem.bounds.gain;
+    let (l0, l1) = problem.bounds.rate_gain;
+    let fl = ForceLoop {
+        plant: problem.plant.clone(),
+        rate_sensor: problem.rate_sensor.clone(),
+        kind: problem.kind,
+        gain: (k0 * k1).sqrt(),
+        rate_gain: 0.5 * (l0 + l1),
+    };
+    let order = fl.characteristic().degree();
+    let grid = fl
+        .closed_loop()
+        .ok()
+        .and_then(|cl| StepModel::new(&cl).ok())
+        .and_then(|m| default_grid(&m).ok())
+        .map_or(2_000, |g| g.len());
+    budget::tune(order, grid)
+}
+
+/// The tuner's linear model, answering "cancelled" without computing once the deadline has
+/// passed: the search's loops are all bounded, so they then run out at once.
+struct Cancellable<'a> {
+    problem: &'a Problem,
+    deadline: &'a Deadline,
+}
+
+impl Evaluator for Cancellable<'_> {
+    fn evaluate(&self, gain: f64, rate_gain: f64) -> Metrics {
+        if self.deadline.expired() {
+            return Metrics::failed(
+                gain,
+                rate_gain,
+                false,
+                "cancelled: past the deadline".into(),
+            );
+        }
+        piezogrip_tune::evaluate(self.problem, gain, rate_gain)
+    }
+}
+
+/// `piezogrip_tune::tune_linear`, stopped by `deadline`.
+fn tune_until(problem: &Problem, deadline: &Deadline, seconds: f64) -> Result<TuneOutcome> {
+    problem.validate_linear().map_err(tune_error)?;
+    let eval = Cancellable { problem, deadline };
+    let outcome = search(problem, &eval, Settings::default(), None);
+    if deadline.expired() {
+        return Err(Error::DeadlineExceeded {
+            what: "tuning",
+            deadline: seconds,
+        });
+    }
+    outcome.map_err(tune_error)
+}
+
 async fn tune_json(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
-    // Validated (expressions parsed) before queueing for a heavy-job permit.
-    let problem =
-        match blocking(move || params(&q, &TUNE_PARAMS).and_then(|p| tune_problem(&p))).await {
-            Ok(problem) => problem,
-            Err(e) => return e.into_response(),
-        };
+    let deadline = state.deadline();
+    let limits = state.limits();
+    // Validated (expressions parsed) and costed before queueing for a heavy-job permit.
+    let problem = match run(&state, Pool::Light, "tuning", &deadline, move |_| {
+        let problem = params(&q, &TUNE_PARAMS).and_then(|p| tune_problem(&p))?;
+        tune_cost(&problem).check(&limits)?;
+        Ok(problem)
+    })
+    .await
+    {
+        Ok(problem) => problem,
+        Err(e) => return e.into_response(),
+    };
+    let seconds = limits.deadline.as_secs_f64();
     json_response(
-        heavy(&state, move || {
-            let outcome = tune_linear(&problem).map_err(tune_error)?;
+        run(&state, Pool::Heavy, "tuning", &deadline, move |d| {
+            let outcome = tune_until(&problem, d, seconds)?;
             Ok(json!({
                 "loop": problem.kind.name(),
                 "objective": problem.objective,
@@ -924,16 +1120,24 @@ fn reproduction() -> Result<Bytes> {
     Ok(Bytes::from(body))
 }
 
-async fn reproduce_json(State(state): State<AppState>) -> Response {
+async fn reproduce_json(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
+    if let Err(e) = params(&q, &[]) {
+        return e.into_response();
+    }
     let result = match state.0.reproduction.get() {
         Some(done) => done.clone(),
         None => {
             let cached = state.clone();
             // Concurrent first requests wait inside `get_or_init`; one computes.
-            heavy(&state, move || {
-                cached.0.reproduction.get_or_init(reproduction).clone()
-            })
+            run(
+                &state,
+                Pool::Heavy,
+                "reproduce",
+                &state.deadline(),
+                move |_| Ok(cached.0.reproduction.get_or_init(reproduction).clone()),
+            )
             .await
+            .and_then(|r| r)
         }
     };
     match result {
@@ -945,6 +1149,92 @@ async fn reproduce_json(State(state): State<AppState>) -> Response {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::time::Duration;
+
+    /// Counts the evaluations that computed something.
+    struct Counting<'a>(Cancellable<'a>, AtomicUsize);
+
+    impl Evaluator for Counting<'_> {
+        fn evaluate(&self, gain: f64, rate_gain: f64) -> Metrics {
+            let m = self.0.evaluate(gain, rate_gain);
+            if m.failure.as_deref() != Some("cancelled: past the deadline") {
+                self.1.fetch_add(1, Ordering::Relaxed);
+            }
+            m
+        }
+    }
+
+    #[test]
+    fn a_cancelled_tune_computes_nothing_more_and_ends() {
+        let problem = tune_problem(&Params::parse(None, &TUNE_PARAMS).unwrap()).unwrap();
+        let deadline = Deadline::after(Duration::from_secs(3600));
+        deadline.cancel();
+        let eval = Counting(
+            Cancellable {
+                problem: &problem,
+                deadline: &deadline,
+            },
+            AtomicUsize::new(0),
+        );
+        // The search's loops are bounded: with every evaluation cancelled it still returns (as
+        // infeasible: no point has a step response), having computed none.
+        let outcome = search(&problem, &eval, Settings::default(), None);
+        assert!(outcome.is_err());
+        assert_eq!(eval.1.load(Ordering::Relaxed), 0);
+        assert!(matches!(
+            tune_until(&problem, &deadline, 1.0),
+            Err(Error::DeadlineExceeded { .. })
+        ));
+        // Not cancelled: the same search computes, and finds the thesis box's optimum.
+        let open = Deadline::after(Duration::from_secs(3600));
+        assert!(tune_until(&problem, &open, 1.0).is_ok());
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn work_past_its_deadline_is_cancelled_and_gives_its_worker_back() {
+        let state = AppState::new(Limits {
+            deadline: Duration::from_millis(50),
+            ..Limits::default()
+        });
+        let stopped = Arc::new(AtomicUsize::new(0));
+        let seen = stopped.clone();
+        // Work that runs until its cancel flag is raised (bounded at a minute of 1 ms naps).
+        let result = run(&state, Pool::Heavy, "test", &state.deadline(), move |d| {
+            for _ in 0..60_000 {
+                if d.cancelled() {
+                    seen.fetch_add(1, Ordering::Relaxed);
+                    return Ok(());
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            Ok(())
+        })
+        .await;
+        assert!(matches!(
+            result,
+            Err(Error::DeadlineExceeded { what: "test", .. })
+        ));
+        tokio::time::timeout(Duration::from_secs(60), async {
+            while state.0.heavy.available_permits() < HEAVY_JOBS {
+                tokio::time::sleep(Duration::from_millis(5)).await;
+            }
+        })
+        .await
+        .expect("the worker returned its permit");
+        assert_eq!(
+            stopped.load(Ordering::Relaxed),
+            1,
+            "the worker saw the cancel flag"
+        );
+        // The tune endpoint on the same state: a 504 (or 200 if it beat 50 ms), never a hang.
+        let response = tune_json(State(state.clone()), RawQuery(None)).await;
+        assert!(
+            [StatusCode::GATEWAY_TIMEOUT, StatusCode::OK].contains(&response.status()),
+            "{}",
+            response.status()
+        );
+    }
 
     #[test]
     fn thinning_keeps_extremes_and_gaps() {

@@ -3,9 +3,11 @@
 //! Every error a request can cause is either the request's fault — a parameter that is missing,
 //! malformed or out of range: **400** — or a valid request whose answer does not exist — an
 //! unstable loop has no step response, a box of gains may hold no feasible point, a simulation
-//! may diverge: **422**. Both carry a JSON body `{"error": "...", "kind": "...", ...}`; a 400 also
-//! names the `field`, the `value` given and what was `expected`. A 500 is reserved for this
-//! crate's own bugs (a worker thread that panicked), never for user input.
+//! may diverge, or the work it asks for is above the request budget: **422**. A request that
+//! found no free worker before its deadline is **503**, one whose work ran past it **504**. All
+//! carry a JSON body `{"error": "...", "kind": "...", ...}`; a 400 also names the `field`, the
+//! `value` given and what was `expected`. A 500 is reserved for this crate's own bugs (a
+//! worker thread that panicked), never for user input.
 
 use axum::Json;
 use axum::http::StatusCode;
@@ -82,6 +84,39 @@ pub enum Error {
         /// The library's explanation.
         reason: String,
     },
+    /// The work a valid request asks for is estimated above the request budget (HTTP 422): the
+    /// body names the estimate, the limit and the parameter that sets the cost.
+    #[error(
+        "{what} would take about {estimate:.3} s of computing ({detail}), above the request budget of {limit} s; lower {field}"
+    )]
+    OverBudget {
+        /// What was estimated.
+        what: &'static str,
+        /// The estimate, s of one core.
+        estimate: f64,
+        /// The budget, s.
+        limit: f64,
+        /// The parameter to change.
+        field: &'static str,
+        /// How the estimate was made.
+        detail: String,
+    },
+    /// No worker became free before the request's deadline (HTTP 503; retry later).
+    #[error(
+        "the dashboard is busy: no worker was free within the request deadline of {deadline} s; retry"
+    )]
+    Busy {
+        /// The deadline, s.
+        deadline: f64,
+    },
+    /// The work ran past the request's deadline and was cancelled (HTTP 504).
+    #[error("{what} ran past the request deadline of {deadline} s and was stopped")]
+    DeadlineExceeded {
+        /// What was being computed.
+        what: &'static str,
+        /// The deadline, s.
+        deadline: f64,
+    },
     /// The listening socket could not be bound.
     #[error("cannot listen on {addr}: {reason}")]
     Bind {
@@ -126,6 +161,9 @@ impl Error {
             Error::Infeasible { .. } => "infeasible",
             Error::Diverged { .. } => "diverged",
             Error::Computation { .. } => "computation",
+            Error::OverBudget { .. } => "over_budget",
+            Error::Busy { .. } => "busy",
+            Error::DeadlineExceeded { .. } => "deadline",
             Error::Bind { .. } => "bind",
             Error::Serve(_) => "serve",
             Error::Internal(_) => "internal",
@@ -140,7 +178,10 @@ impl Error {
             | Error::NotSettled { .. }
             | Error::Infeasible { .. }
             | Error::Diverged { .. }
-            | Error::Computation { .. } => StatusCode::UNPROCESSABLE_ENTITY,
+            | Error::Computation { .. }
+            | Error::OverBudget { .. } => StatusCode::UNPROCESSABLE_ENTITY,
+            Error::Busy { .. } => StatusCode::SERVICE_UNAVAILABLE,
+            Error::DeadlineExceeded { .. } => StatusCode::GATEWAY_TIMEOUT,
             Error::Bind { .. } | Error::Serve(_) | Error::Internal(_) => {
                 StatusCode::INTERNAL_SERVER_ERROR
             }
@@ -171,6 +212,17 @@ impl Error {
                 ..
             } => json!({"closest": {"gain": gain, "rate_gain": rate_gain}, "violated": violated}),
             Error::Diverged { time, .. } => json!({"time": time}),
+            Error::OverBudget {
+                estimate,
+                limit,
+                field,
+                ..
+            } => {
+                json!({"estimate": {"seconds": estimate}, "limit": {"seconds": limit}, "field": field})
+            }
+            Error::Busy { deadline } | Error::DeadlineExceeded { deadline, .. } => {
+                json!({"deadline": deadline})
+            }
             _ => json!({}),
         };
         if let (Some(b), serde_json::Value::Object(e)) = (body.as_object_mut(), extra) {

@@ -33,10 +33,15 @@
 //!   request without an answer (an unstable loop, an unsettled response, an infeasible tuning box,
 //!   a diverged simulation) is HTTP 422 with `{"error", "kind", ...}`. Nothing a user sends causes
 //!   a panic or a 500.
-//! - **Bounded work per request.** Simulated durations are capped (`t_end` ≤ 10 s, `dc-response`
-//!   dwell ≤ 0.5 s); the heavy endpoints (simulate, tune, reproduce) run on tokio's blocking pool
-//!   behind a semaphore of two permits, and so does every other computation (on the blocking
-//!   pool, without the semaphore), so the async workers stay free.
+//! - **Bounded work per request** ([`budget`]). Simulated durations are capped (`t_end` ≤ 10 s,
+//!   `dc-response` dwell ≤ 0.5 s); before its work every request estimates its cost (samples ×
+//!   states, gains × roots, evaluations × order, integration steps) and is refused with 422
+//!   `over_budget` — `{estimate: {seconds}, limit: {seconds}, field}` — past
+//!   [`Limits::budget_seconds`]. The work runs on tokio's blocking pool, the heavy endpoints
+//!   (simulate, tune, reproduce) behind a semaphore of two permits, the others behind one of
+//!   eight, under a deadline ([`Limits::deadline`], 30 s): no free worker by then is 503 `busy`,
+//!   work still running then is cancelled (the tuner stops at its next evaluation) and answered
+//!   504 `deadline`.
 //! - Deterministic: the same query gives the same bytes (the simulator is seeded; `reproduce` is
 //!   computed once per [`app`] and cached; the last few simulations are cached by their options).
 //!
@@ -57,20 +62,24 @@
 //! | `GET /api/rlocus.svg` | `gain_max` (0, 1000000] (default max(1500, 1.5 K)), `view` (`dominant` \| `all`) | the root locus against K ∈ [0, gain_max] at this ℓ, the current poles highlighted |
 //! | `GET /api/rlocus` | `gain_max` | `{gains, branches: [[[re, im], …], …], features: {poles, zeros, asymptotes, breakaway, axis_crossings}, current: [[re, im], …]}` |
 //! | `GET /api/margins` | | `{stable, loop_transfer, gain_margin, gain_margin_db, phase_margin, phase_crossover, gain_crossover, phase_crossovers, gain_crossovers, critical_gain, stability_range: {lower, upper}}` — answered for unstable loops too (`stable: false`, margins below 1 / 0°) |
-//! | `GET /api/simulate` | `scenario` (`force-step` \| `impact` \| `open-loop-step` \| `dc-response`, default `force-step`), `gain`, `rate_gain`, `loop`, `controller` (`analog` \| `firmware`), `sample_rate` Hz [100, 50000] (firmware; default 1000), `t_end` (0, 10] s (`dc-response`: dwell per level, (0, 0.5]), `seed`, `voltage` [−15, 15] V (open-loop-step), `gap` (0, 0.05] m (impact) | `{scenario, power_stage, controller, step_time, first_contact_time, summary: {setpoint, peak_force, overshoot, rise_time, rise_time_to_setpoint, max_dip, settling_time, final_force, impacts, contact_losses, max_motor_current, status (`settled` | `not_settled` | `no_contact` | `not_applicable`), settled, oscillation: {from, to, mean, min, max, peak_to_peak, frequency, growth} | null}, dc_curve, trace_rows, options}`; 422 `diverged` |
+//! | `GET /api/simulate` | `scenario` (`force-step` \| `impact` \| `open-loop-step` \| `dc-response`, default `force-step`), `gain`, `rate_gain`, `loop`, `controller` (`analog` \| `firmware`), `sample_rate` Hz [100, 50000] (firmware; default 1000), `t_end` (0, 10] s (`dc-response`: dwell per level, (0, 0.5]), `seed`, `volts` [−15, 15] V (open-loop-step; the CLI's `--volts`), `gap` (0, 0.05] m (impact) | `{scenario, power_stage, controller, step_time, first_contact_time, summary: {setpoint, peak_force, overshoot, rise_time, rise_time_to_setpoint, max_dip, settling_time, final_force, impacts, contact_losses, max_motor_current, status (`settled` | `not_settled` | `no_contact` | `not_applicable`), settled, oscillation: {from, to, mean, min, max, peak_to_peak, frequency, growth} | null}, dc_curve, trace_rows, options}`; 422 `diverged` |
 //! | `GET /api/simulate.svg` | as `/api/simulate` | force, drive voltage and motor current against time |
 //! | `GET /api/tune` | `loop`, `plant`, `rate_sensor`, `gain_min`, `gain_max` (default 50, 1200), `rate_gain_min`, `rate_gain_max` (default 0, 80), `max_overshoot` % [0, 100] (default 0), `monotonic` bool, `objective` (`rise_time` \| `settling_time` \| `iae`) | `{best: {gain, rate_gain, rise_time, settling_time, overshoot, iae, monotonic, …}, constraints: [{name, value, limit, active}], evaluations, bounds}`; 422 `infeasible` with the closest point |
+//! | `GET /api/openapi.json` | | this table as an OpenAPI 3.1 document: every route, parameter (type, unit, range, default, the CLI's flag) and response |
 //! | `GET /api/reproduce` | | `{reproduction: <piezogrip_reproduce::Reproduction>, rows: [{id, source, quantity, thesis, model, verdict, note}]}` with display strings in `rows` |
 //!
 //! Errors: 400 `{"error", "kind": "bad_parameter", "field", "value", "expected"}`; 422
-//! `{"error", "kind": "unstable" | "not_settled" | "infeasible" | "diverged" | "computation", …}`;
-//! an unknown path under `/api` is a JSON 404.
+//! `{"error", "kind": "unstable" | "not_settled" | "infeasible" | "diverged" | "computation" |
+//! "over_budget", …}`; 503 `{"error", "kind": "busy", "deadline"}`; 504 `{"error", "kind":
+//! "deadline", "deadline"}`; an unknown path under `/api` is a JSON 404.
 #![forbid(unsafe_code)]
 
 mod api;
+pub mod budget;
 pub mod error;
 pub mod params;
 
+pub use budget::Limits;
 pub use error::{Error, Result};
 
 use axum::Router;
@@ -91,12 +100,26 @@ const CSP: &str = "default-src 'none'; script-src 'self'; style-src 'self'; img-
 /// The dashboard's routes, with fresh caches. Serve it with [`serve`], or drive it in tests with
 /// `tower::ServiceExt::oneshot`.
 pub fn app() -> Router {
+    app_with(Limits::default())
+}
+
+/// [`app`] with another request budget and deadline (tests, and a user on a slow machine).
+pub fn app_with(limits: Limits) -> Router {
+    // The page's routes are `PAGES`, in this order.
     Router::new()
-        .route("/", get(index))
-        .route("/app.js", get(app_js))
-        .route("/style.css", get(style_css))
-        .nest("/api", api::router())
+        .route(PAGES[0], get(index))
+        .route(PAGES[1], get(app_js))
+        .route(PAGES[2], get(style_css))
+        .nest("/api", api::router(limits))
         .layer(middleware::from_fn(local_only))
+}
+
+/// The page's routes.
+const PAGES: [&str; 3] = ["/", "/app.js", "/style.css"];
+
+/// Every route [`app`] serves: the page's and the API's (`/api/openapi.json` documents them).
+pub fn routes() -> Vec<&'static str> {
+    PAGES.iter().chain(api::ENDPOINTS).copied().collect()
 }
 
 /// Serves [`app`] on `127.0.0.1:port` (port 0 picks a free one) until Ctrl-C, printing the URL
@@ -121,15 +144,97 @@ pub async fn serve(port: u16) -> Result<()> {
         let _ = writeln!(out, "piezogrip dashboard: http://{bound}/ (Ctrl-C to stop)");
         let _ = out.flush();
     }
-    axum::serve(listener, app())
-        .with_graceful_shutdown(async {
-            // If the signal handler cannot be installed, serve until killed.
-            if tokio::signal::ctrl_c().await.is_err() {
-                std::future::pending::<()>().await;
+    serve_on(listener, app(), Connections::default(), async {
+        // If the signal handler cannot be installed, serve until killed.
+        if tokio::signal::ctrl_c().await.is_err() {
+            std::future::pending::<()>().await;
+        }
+    })
+    .await
+}
+
+/// How connections are held: at most `max` at once (the rest wait in the kernel's backlog), and
+/// a client gets `header_timeout` to send each request's headers — from the moment the server
+/// starts reading them, idle keep-alive time included — or its connection is closed. Request
+/// bodies are never read (every route is a `GET`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Connections {
+    /// Connections served at once.
+    pub max: usize,
+    /// Time allowed for a request's headers.
+    pub header_timeout: std::time::Duration,
+}
+
+impl Default for Connections {
+    /// 512 connections (the page opens a handful), 10 s for headers.
+    fn default() -> Self {
+        Self {
+            max: 512,
+            header_timeout: std::time::Duration::from_secs(10),
+        }
+    }
+}
+
+/// Serves `router` on `listener` over HTTP/1.1 until `shutdown` completes, then lets the open
+/// connections finish. `axum::serve` is not used because it sets no header-read timeout: a
+/// client sending its headers a byte at a time, or never, would hold a connection forever.
+pub async fn serve_on(
+    listener: tokio::net::TcpListener,
+    router: Router,
+    connections: Connections,
+    shutdown: impl std::future::Future<Output = ()> + Send,
+) -> Result<()> {
+    use hyper_util::rt::{TokioIo, TokioTimer};
+    let slots = std::sync::Arc::new(tokio::sync::Semaphore::new(connections.max.max(1)));
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+    let mut shutdown = std::pin::pin!(shutdown);
+    loop {
+        let slot = tokio::select! {
+            slot = slots.clone().acquire_owned() => slot
+                .map_err(|_| Error::Serve("the connection limit is closed".into()))?,
+            () = &mut shutdown => break,
+        };
+        let stream = tokio::select! {
+            accepted = listener.accept() => match accepted {
+                Ok((stream, _)) => stream,
+                // A connection reset before it was accepted, or out of descriptors: wait a
+                // moment (so a full descriptor table does not spin the loop) and go on.
+                Err(_) => {
+                    tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+                    continue;
+                }
+            },
+            () = &mut shutdown => break,
+        };
+        let service = hyper_util::service::TowerToHyperService::new(router.clone());
+        let mut stop = stop_rx.clone();
+        tokio::spawn(async move {
+            let _slot = slot;
+            let mut builder = hyper::server::conn::http1::Builder::new();
+            builder
+                .timer(TokioTimer::new())
+                .header_read_timeout(connections.header_timeout)
+                .keep_alive(true);
+            let conn = builder.serve_connection(TokioIo::new(stream), service);
+            let mut conn = std::pin::pin!(conn);
+            tokio::select! {
+                // A client that goes away or times out is its own business.
+                _ = conn.as_mut() => {}
+                () = async { let _ = stop.wait_for(|s| *s).await; } => {
+                    conn.as_mut().graceful_shutdown();
+                    let _ = conn.await;
+                }
             }
-        })
-        .await
-        .map_err(|e| Error::Serve(e.to_string()))
+        });
+    }
+    let _ = stop_tx.send(true);
+    // Wait (boundedly) for the open connections to finish their requests.
+    let _ = tokio::time::timeout(
+        std::time::Duration::from_secs(5),
+        slots.acquire_many(connections.max.max(1) as u32),
+    )
+    .await;
+    Ok(())
 }
 
 /// Rejects requests addressed to another host name (DNS rebinding), and adds the headers that

@@ -74,7 +74,11 @@ impl Params {
                     name.clone(),
                     value.clone(),
                     "unknown parameter",
-                    format!("one of: {}", allowed.join(", ")),
+                    if allowed.is_empty() {
+                        "no parameters (this endpoint takes none)".to_string()
+                    } else {
+                        format!("one of: {}", allowed.join(", "))
+                    },
                 ));
             }
             if pairs[..i].iter().any(|(n, _)| n == name) {

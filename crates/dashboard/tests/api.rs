@@ -199,7 +199,7 @@ async fn host_checks_are_case_insensitive_complete_and_required() {
 async fn unknown_api_path_is_a_json_404() {
     let r = get("/api/nope").await;
     let v = check_error(&r, StatusCode::NOT_FOUND, "not_found", None);
-    assert!(v["endpoints"].as_array().is_some_and(|e| e.len() == 9));
+    assert!(v["endpoints"].as_array().is_some_and(|e| e.len() == 10));
 }
 
 // ------------------------------------------------------------------------------------ step
@@ -495,7 +495,7 @@ const BAD_INPUT: &[(&str, &str)] = &[
         "/api/simulate?controller=firmware&sample_rate=333",
         "sample_rate",
     ),
-    ("/api/simulate?voltage=100", "voltage"),
+    ("/api/simulate?volts=100", "volts"),
     ("/api/simulate?gap=-1", "gap"),
     ("/api/simulate?seed=-1", "seed"),
     ("/api/simulate.svg?scenario=bogus", "scenario"),
