@@ -57,9 +57,9 @@ pub const ROOTS6_SECONDS: f64 = 1.1e-5;
 /// piezogrip-tune --bench tune` (100 × 100 points in 87 ms), doubled; scaled by `(order / 6)³`.
 pub const EVALUATION6_SECONDS: f64 = 2.0e-5;
 
-/// Evaluations a tune of a two-dimensional box makes, counted on the thesis problem (about
-/// 2,800 with the default settings: 32 lines of 20 points, their edges and the zoom), tripled
-/// for boxes whose edges need more bisections.
+/// Evaluations a tune of a two-dimensional box makes, erring high: the tuner reports 1,888 on
+/// the thesis box, 2,044 with `monotonic`, 3,490 on K ∈ [1, 1e5] × ℓ ∈ [−100, 1000]
+/// (`tests/budget.rs` keeps the estimate above them).
 pub const TUNE_EVALUATIONS: f64 = 9_000.0;
 
 /// One simulator integration step, s: 52 ns measured by `cargo bench -p piezogrip-sim --bench

@@ -158,3 +158,28 @@ async fn the_pathological_requests_of_issue_16_never_hang_a_later_one() {
     assert_eq!(status, StatusCode::OK, "{v}");
     assert!(v["best"]["overshoot"].as_f64().unwrap() <= 1e-6, "{v}");
 }
+
+#[tokio::test]
+async fn the_tune_estimate_counts_at_least_the_evaluations_a_tune_makes() {
+    // The estimate's evaluation count errs high: the tuner's own count on the thesis box and a
+    // wide box, with and without the monotonic constraint, stays under it.
+    let router = app();
+    for uri in [
+        "/api/tune",
+        "/api/tune?monotonic=true",
+        "/api/tune?gain_min=1&gain_max=100000&rate_gain_min=-100&rate_gain_max=1000",
+        "/api/tune?loop=fig23&max_overshoot=5&objective=settling_time",
+    ] {
+        let (status, v) = get_on(&router, uri).await;
+        if status == StatusCode::OK {
+            let n = v["evaluations"].as_f64().unwrap();
+            println!("{uri}: {n} evaluations");
+            assert!(
+                n <= piezogrip_dashboard::budget::TUNE_EVALUATIONS,
+                "{uri}: {n} evaluations"
+            );
+        } else {
+            assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{uri}: {v}");
+        }
+    }
+}
