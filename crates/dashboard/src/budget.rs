@@ -48,9 +48,10 @@ pub const DEFAULT_BUDGET_SECONDS: f64 = 2.0;
 /// loop with its metrics (`cargo bench -p piezogrip-lti --bench step`), 1.25 ns, doubled.
 pub const SAMPLE_STATE_SECONDS: f64 = 2.5e-9;
 
-/// One root finding of a degree-6 polynomial, s (the thesis loop's characteristic polynomial):
-/// measured by this crate's bench (`locus/thesis`: 601 gains in about 3.3 ms, so 5.5 µs),
-/// doubled; scaled by `(degree / 6)³` for other degrees (the companion matrix's Schur form).
+/// One root finding of a degree-6 polynomial, s (the thesis loop's characteristic polynomial),
+/// scaled by `(degree / 6)³` for other degrees (the companion matrix's Schur form). Set to the
+/// same order as one tuner evaluation, which includes a root finding (`EVALUATION6_SECONDS`,
+/// 2·8.7 µs); this crate's bench `locus/thesis` (601 gains) is the check.
 pub const ROOTS6_SECONDS: f64 = 1.1e-5;
 
 /// One linear evaluation of the tuner at order 6, s: 8.7 µs measured by `cargo bench -p

@@ -19,10 +19,11 @@ pub fn progress(len: u64, what: &str) -> ProgressBar {
         pb.set_length(len);
         let watch = pb.downgrade();
         let what = what.to_string();
+        let every = log_every();
         std::thread::spawn(move || {
             let start = std::time::Instant::now();
             loop {
-                std::thread::sleep(LOG_EVERY);
+                std::thread::sleep(every);
                 let Some(pb) = watch.upgrade() else { break };
                 if pb.is_finished() {
                     break;
@@ -47,6 +48,16 @@ pub fn progress(len: u64, what: &str) -> ProgressBar {
 
 /// How often progress is logged when standard error is not a terminal.
 pub const LOG_EVERY: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// [`LOG_EVERY`], or `PIEZOGRIP_PROGRESS_EVERY` seconds when that is set to a number in
+/// [0.05, 3600] (tests, or a log that wants more or fewer lines).
+fn log_every() -> std::time::Duration {
+    std::env::var("PIEZOGRIP_PROGRESS_EVERY")
+        .ok()
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .filter(|s| (0.05..=3600.0).contains(s))
+        .map_or(LOG_EVERY, std::time::Duration::from_secs_f64)
+}
 
 /// Draws `figure` into `path` (format from the extension), atomically.
 pub fn plot_to(path: &Path, figure: &Figure, overwrite: bool) -> Result<()> {

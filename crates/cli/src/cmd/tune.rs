@@ -9,7 +9,7 @@ use crate::output::{Format, Sink, json, write_atomic};
 use piezogrip_tune::{
     ApparatusEval, Constraint, Distribution, Error as TuneError, GainBox, Linear, Metrics,
     Objective, Outcome, Problem, RobustOutcome, RobustProblem, Settings, Test, Uncertainty,
-    sample_apparatus, search, sweep as run_sweep, tune_robust, tune_robust_over,
+    sample_apparatus, sample_plants, search, sweep as run_sweep, tune_robust_over,
 };
 use serde_json::json;
 
@@ -157,6 +157,42 @@ fn robust_json(o: &RobustOutcome, u: &Uncertainty, confidence: f64) -> serde_jso
     })
 }
 
+/// An ensemble member that counts its evaluations on a progress bar.
+struct Ticking<'a, E> {
+    member: E,
+    bar: &'a indicatif::ProgressBar,
+}
+
+impl<E: piezogrip_tune::Evaluator> piezogrip_tune::Evaluator for Ticking<'_, E> {
+    fn evaluate(&self, gain: f64, rate_gain: f64) -> Metrics {
+        self.bar.inc(1);
+        self.member.evaluate(gain, rate_gain)
+    }
+}
+
+/// Ensemble evaluations a robust search makes, about: 10 lines bisected 11 times and 7 golden
+/// steps of two 8-step bisections, each over every member (`piezogrip_tune::robust`).
+const ROBUST_DRAWS: u64 = 10 * 13 + 14 * 10;
+
+/// `piezogrip_tune::tune_robust`, its drawn plants ticking `bar`.
+fn linear_robust(
+    rp: &RobustProblem,
+    bar: &indicatif::ProgressBar,
+) -> std::result::Result<RobustOutcome, TuneError> {
+    rp.nominal.validate_linear()?;
+    let members: Vec<Ticking<Problem>> = sample_plants(&rp.nominal.plant, &rp.uncertainty)?
+        .into_iter()
+        .map(|plant| Ticking {
+            member: Problem {
+                plant,
+                ..rp.nominal.clone()
+            },
+            bar,
+        })
+        .collect();
+    tune_robust_over(&rp.nominal, &members, &Linear(&rp.nominal), rp.confidence)
+}
+
 fn robust(a: &TuneArgs, p: Problem, samples: usize) -> Result<()> {
     // Checked here in the user's units (%), before the library sees fractions.
     let spread = finite("--spread", a.spread)?;
@@ -190,24 +226,29 @@ fn robust(a: &TuneArgs, p: Problem, samples: usize) -> Result<()> {
         uncertainty,
         confidence,
     };
+    // Two searches (PD and proportional-only) over every drawn member.
+    let bar = crate::cmd::show::progress(2 * ROBUST_DRAWS * samples as u64, "robust tuning");
     let (o, o0) = match a.model {
         ModelFlag::Linear => {
-            let o = tune_robust(&rp).map_err(infeasible)?;
+            let o = linear_robust(&rp, &bar).map_err(infeasible)?;
             let p0 = RobustProblem {
                 nominal: rp.nominal.proportional_only(),
                 ..rp.clone()
             };
-            (o, tune_robust(&p0))
+            (o, linear_robust(&p0, &bar))
         }
         ModelFlag::Apparatus => {
             let nominal = rig(&rp.nominal, &a.rig, a.seed)?;
-            let members: Vec<ApparatusEval> =
+            let members: Vec<Ticking<ApparatusEval>> =
                 sample_apparatus(&nominal.apparatus, uncertainty.spread, samples, a.seed)
                     .map_err(usage("--robust/--spread"))?
                     .into_iter()
-                    .map(|app| ApparatusEval {
-                        apparatus: app,
-                        ..nominal.clone()
+                    .map(|app| Ticking {
+                        member: ApparatusEval {
+                            apparatus: app,
+                            ..nominal.clone()
+                        },
+                        bar: &bar,
                     })
                     .collect();
             let o = tune_robust_over(&rp.nominal, &members, &nominal, confidence)
@@ -221,6 +262,7 @@ fn robust(a: &TuneArgs, p: Problem, samples: usize) -> Result<()> {
             (o, o0)
         }
     };
+    bar.finish_and_clear();
     let text = match a.output.format {
         Format::Json | Format::Csv => {
             let mut v = robust_json(&o, &uncertainty, confidence);
