@@ -48,14 +48,21 @@ pub const DEFAULT_BUDGET_SECONDS: f64 = 2.0;
 /// loop with its metrics (`cargo bench -p piezogrip-lti --bench step`), 1.25 ns, doubled.
 pub const SAMPLE_STATE_SECONDS: f64 = 2.5e-9;
 
-/// One root finding of a degree-6 polynomial, s (the thesis loop's characteristic polynomial),
-/// scaled by `(degree / 6)³` for other degrees (the companion matrix's Schur form). Set to the
-/// same order as one tuner evaluation, which includes a root finding (`EVALUATION6_SECONDS`,
-/// 2·8.7 µs); this crate's bench `locus/thesis` (601 gains) is the check.
-pub const ROOTS6_SECONDS: f64 = 1.1e-5;
+/// What a step request costs besides its samples (model, grid, metrics' refinement, JSON), s:
+/// this crate's bench `step/thesis` measured 430 µs (median) for the default request, whose
+/// 3,060 samples × 6 states account for 46 µs of it; doubled.
+pub const STEP_OVERHEAD_SECONDS: f64 = 8.0e-4;
+
+/// One gain of a root locus of degree 6 (the thesis loop's characteristic polynomial), s, with
+/// its share of matching the branches and writing them: this crate's bench `locus/thesis`
+/// measured 22.0 ms (median) for 601 gains, 36.6 µs each; doubled. Scaled by `(degree / 6)³`
+/// for other degrees (the companion matrix's Schur form).
+pub const ROOTS6_SECONDS: f64 = 7.3e-5;
 
 /// One linear evaluation of the tuner at order 6, s: 8.7 µs measured by `cargo bench -p
 /// piezogrip-tune --bench tune` (100 × 100 points in 87 ms), doubled; scaled by `(order / 6)³`.
+/// With the grid term and [`TUNE_EVALUATIONS`] the thesis's tune is estimated at 0.33 s; this
+/// crate's bench `tune/thesis` measured 128 ms (median) for the whole request.
 pub const EVALUATION6_SECONDS: f64 = 2.0e-5;
 
 /// Evaluations a tune of a two-dimensional box makes, erring high: the tuner reports 1,888 on
@@ -66,6 +73,11 @@ pub const TUNE_EVALUATIONS: f64 = 9_000.0;
 /// One simulator integration step, s: 52 ns measured by `cargo bench -p piezogrip-sim --bench
 /// impact`, doubled (the same figure as the CLI's `cost::SIM_STEP_SECONDS`).
 pub const SIM_STEP_SECONDS: f64 = 1.0e-7;
+
+/// What a simulation request costs besides its steps (building the plant, the summary, JSON),
+/// s: this crate's bench `simulate/force-step-0.5s` measured 6.2 ms (median) for 25,000 steps
+/// (1.3 ms of stepping at 52 ns); the rest, doubled.
+pub const SIM_OVERHEAD_SECONDS: f64 = 1.0e-2;
 
 /// What a request's work would cost, and which parameter sets it.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,7 +116,8 @@ fn cubed(order: usize) -> f64 {
 pub fn step(samples: usize, states: usize, field: &'static str) -> Cost {
     Cost {
         what: "step response",
-        seconds: samples as f64 * states.max(1) as f64 * SAMPLE_STATE_SECONDS,
+        seconds: STEP_OVERHEAD_SECONDS
+            + samples as f64 * states.max(1) as f64 * SAMPLE_STATE_SECONDS,
         field,
         detail: format!("{samples} samples × {states} states"),
     }
@@ -152,7 +165,7 @@ pub fn simulation(simulated: f64, dt: f64) -> Cost {
     let steps = simulated / dt;
     Cost {
         what: "simulation",
-        seconds: steps * SIM_STEP_SECONDS,
+        seconds: SIM_OVERHEAD_SECONDS + steps * SIM_STEP_SECONDS,
         field: "t_end",
         detail: format!("{steps:.0} integration steps of {dt} s"),
     }
@@ -202,11 +215,11 @@ mod tests {
     #[test]
     fn estimates_scale_with_their_parameters_and_name_them() {
         let limits = Limits::default();
-        // The thesis's default step: ~2,000 samples of 6 states is microseconds.
+        // The thesis's default step: ~2,000 samples of 6 states is under a millisecond.
         assert!(step(2_000, 6, "t_end").check(&limits).is_ok());
         // 2,000,001 samples of 40 states: 0.2 s — still admitted; a budget of 0.1 s refuses.
         let big = step(2_000_001, 40, "t_end");
-        assert!((big.seconds - 2_000_001.0 * 40.0 * 2.5e-9).abs() < 1e-9);
+        assert!((big.seconds - (8e-4 + 2_000_001.0 * 40.0 * 2.5e-9)).abs() < 1e-9);
         let tight = Limits {
             budget_seconds: 0.1,
             ..limits
@@ -225,8 +238,8 @@ mod tests {
         }
         // Roots cost the cube of the degree: degree 12 is 8× degree 6.
         assert!((locus(601, 12).seconds / locus(601, 6).seconds - 8.0).abs() < 1e-12);
-        // The simulator: 10 s at 20 µs is 5e5 steps, 0.05 s.
-        assert!((simulation(10.0, 2e-5).seconds - 0.05).abs() < 1e-12);
+        // The simulator: 10 s at 20 µs is 5e5 steps, 0.05 s, after its 10 ms of set-up.
+        assert!((simulation(10.0, 2e-5).seconds - 0.06).abs() < 1e-12);
     }
 
     #[test]

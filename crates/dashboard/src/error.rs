@@ -87,7 +87,7 @@ pub enum Error {
     /// The work a valid request asks for is estimated above the request budget (HTTP 422): the
     /// body names the estimate, the limit and the parameter that sets the cost.
     #[error(
-        "{what} would take about {estimate:.3} s of computing ({detail}), above the request budget of {limit} s; lower {field}"
+        "{what} would take about {estimate:.3e} s of computing ({detail}), above the request budget of {limit:.3e} s; lower {field}"
     )]
     OverBudget {
         /// What was estimated.

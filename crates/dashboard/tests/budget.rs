@@ -8,7 +8,10 @@
 use axum::body::Body;
 use axum::http::{Request, StatusCode, header};
 use http_body_util::BodyExt;
-use piezogrip_dashboard::budget::{DEFAULT_BUDGET_SECONDS, SAMPLE_STATE_SECONDS, SIM_STEP_SECONDS};
+use piezogrip_dashboard::budget::{
+    DEFAULT_BUDGET_SECONDS, SAMPLE_STATE_SECONDS, SIM_OVERHEAD_SECONDS, SIM_STEP_SECONDS,
+    STEP_OVERHEAD_SECONDS,
+};
 use piezogrip_dashboard::{Limits, app, app_with};
 use serde_json::Value;
 use std::time::Duration;
@@ -42,7 +45,7 @@ fn budget(seconds: f64) -> Limits {
 #[tokio::test]
 async fn a_simulation_just_over_the_budget_is_422_with_its_estimate_and_one_under_runs() {
     // 1 s at 20 µs: 50,000 steps.
-    let estimate = 50_000.0 * SIM_STEP_SECONDS;
+    let estimate = SIM_OVERHEAD_SECONDS + 50_000.0 * SIM_STEP_SECONDS;
     let uri = "/api/simulate?scenario=force-step&t_end=1";
     let (status, v) = get_on(&app_with(budget(0.99 * estimate)), uri).await;
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
@@ -50,7 +53,8 @@ async fn a_simulation_just_over_the_budget_is_422_with_its_estimate_and_one_unde
     assert_eq!(v["field"], "t_end");
     let seen = v["estimate"]["seconds"].as_f64().unwrap();
     assert!((seen - estimate).abs() <= 1e-9 * estimate, "{v}");
-    assert_eq!(v["limit"]["seconds"], 0.99 * estimate);
+    let limit = v["limit"]["seconds"].as_f64().unwrap();
+    assert!((limit - 0.99 * estimate).abs() <= 1e-12, "{v}");
     let message = v["error"].as_str().unwrap();
     assert!(
         message.contains("t_end") && message.contains("budget"),
@@ -65,7 +69,7 @@ async fn a_simulation_just_over_the_budget_is_422_with_its_estimate_and_one_unde
 #[tokio::test]
 async fn dc_response_is_costed_over_its_54_levels() {
     // 54 levels of 0.1 s: 5.4 s simulated, 270,000 steps.
-    let estimate = 270_000.0 * SIM_STEP_SECONDS;
+    let estimate = SIM_OVERHEAD_SECONDS + 270_000.0 * SIM_STEP_SECONDS;
     let uri = "/api/simulate?scenario=dc-response&t_end=0.1";
     let (status, v) = get_on(&app_with(budget(0.99 * estimate)), uri).await;
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
@@ -82,7 +86,7 @@ async fn a_step_is_costed_by_its_samples_and_states() {
     assert_eq!(status, StatusCode::OK, "{v}");
     assert_eq!(v["poles"].as_array().unwrap().len(), 6);
     let grid = v["grid"]["points"].as_f64().unwrap();
-    let estimate = (grid + 500.0) * 6.0 * SAMPLE_STATE_SECONDS;
+    let estimate = STEP_OVERHEAD_SECONDS + (grid + 500.0) * 6.0 * SAMPLE_STATE_SECONDS;
     let (status, v) = get_on(&app_with(budget(0.99 * estimate)), uri).await;
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
     assert_eq!(v["field"], "t_end");
