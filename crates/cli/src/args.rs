@@ -12,6 +12,12 @@ use std::path::PathBuf;
 #[derive(Debug, Parser)]
 #[command(name = "piezogrip", version, about, long_about = None)]
 pub struct Cli {
+    /// The gripper file (`piezogrip init` writes one): its [apparatus], [model] and [controller]
+    /// are every command's defaults — K and ℓ from [controller], G(s) and R(s) from [model], the
+    /// rig from [apparatus]; --gain, --rate-gain, --plant, --rate-sensor and --apparatus still
+    /// override. Default: the embedded Rhino XR-1 of the thesis.
+    #[arg(long, global = true, value_name = "FILE")]
+    pub gripper: Option<PathBuf>,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -44,6 +50,13 @@ pub enum Command {
     Digital(DigitalArgs),
     /// Write the default apparatus (the Rhino XR-1) as TOML for editing, or check a file.
     Apparatus(ApparatusArgs),
+    /// Write a gripper file — the thesis's Rhino XR-1, every field commented — to edit for yours.
+    Init(crate::cmd::gripper::InitArgs),
+    /// G(s) and R(s) of the simulated apparatus around an operating force, from small-signal
+    /// tests on the simulator, with the fit's standard errors and its frequency range.
+    Linearize(crate::cmd::gripper::LinearizeArgs),
+    /// The gripper file's [controller] as the firmware's ControllerConfig (Rust const, JSON, TOML).
+    FirmwareConfig(crate::cmd::gripper::FirmwareConfigArgs),
     /// Fit models to measured step responses, as Chapter III did by hand.
     #[command(subcommand)]
     Identify(IdentifyCommand),
@@ -75,10 +88,10 @@ pub struct PilArgs {
     /// The apparatus.
     #[command(flatten)]
     pub apparatus: ApparatusFileArgs,
-    /// Feedforward gain K (V/V). Default 300.
+    /// Feedforward gain K (V/V). Default: the gripper's [controller] gain.
     #[arg(long, value_name = "K", allow_hyphen_values = true)]
     pub gain: Option<f64>,
-    /// Rate gain ℓ (V/V). Default 25.
+    /// Rate gain ℓ (V/V). Default: the gripper's [controller] rate_gain.
     #[arg(long, value_name = "L", allow_hyphen_values = true)]
     pub rate_gain: Option<f64>,
     /// Loop architecture.
@@ -197,10 +210,10 @@ pub struct SimulateArgs {
     /// Grasp only: target force (N). Default 2.7.
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub target: Option<f64>,
-    /// Feedforward gain K (V/V). Default 300.
+    /// Feedforward gain K (V/V). Default: the gripper's [controller] gain.
     #[arg(long, value_name = "K", allow_hyphen_values = true)]
     pub gain: Option<f64>,
-    /// Rate gain ℓ (V/V). Default 25.
+    /// Rate gain ℓ (V/V). Default: the gripper's [controller] rate_gain.
     #[arg(long, value_name = "L", allow_hyphen_values = true)]
     pub rate_gain: Option<f64>,
     /// Loop architecture.
@@ -281,9 +294,23 @@ pub enum OnOff {
 /// The `--apparatus FILE` flag, shared by every command that runs the simulated apparatus.
 #[derive(Debug, Args, Clone, Default)]
 pub struct ApparatusFileArgs {
-    /// Apparatus file (TOML, as `piezogrip apparatus` writes it); default the Rhino XR-1.
+    /// Apparatus file (TOML, as `piezogrip apparatus` writes it); default the gripper's
+    /// [apparatus].
     #[arg(long = "apparatus", value_name = "FILE")]
     pub path: Option<PathBuf>,
+    /// The gripper file's apparatus, set from --gripper before the command runs.
+    #[arg(skip)]
+    pub gripper: Option<Box<piezogrip_plant::Apparatus>>,
+}
+
+impl ApparatusFileArgs {
+    /// The apparatus: --apparatus FILE, else the gripper's, else the Rhino XR-1.
+    pub fn load(&self) -> Result<piezogrip_plant::Apparatus> {
+        match (&self.path, &self.gripper) {
+            (None, Some(a)) => Ok((**a).clone()),
+            (path, _) => crate::cmd::simulate::load_apparatus(path.as_deref()),
+        }
+    }
 }
 
 /// `digital`.
@@ -296,22 +323,12 @@ pub struct DigitalArgs {
         default_value = "250,500,1000,2000,5000,10000"
     )]
     pub rates: String,
-    /// Feedforward gain K (V/V).
-    #[arg(
-        long,
-        value_name = "K",
-        default_value_t = piezogrip_thesis::TEST1.gain,
-        allow_hyphen_values = true
-    )]
-    pub gain: f64,
-    /// Rate gain ℓ (V/V).
-    #[arg(
-        long,
-        value_name = "L",
-        default_value_t = piezogrip_thesis::TEST1.rate_gain,
-        allow_hyphen_values = true
-    )]
-    pub rate_gain: f64,
+    /// Feedforward gain K (V/V). Default: the gripper's [controller] gain.
+    #[arg(long, value_name = "K", allow_hyphen_values = true)]
+    pub gain: Option<f64>,
+    /// Rate gain ℓ (V/V). Default: the gripper's [controller] rate_gain.
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
+    pub rate_gain: Option<f64>,
     /// Loop architecture.
     #[command(flatten)]
     pub loop_kind: LoopArgs,
@@ -425,6 +442,9 @@ pub struct IdentifyPlantArgs {
     /// Include the data/model/residual series in the JSON.
     #[arg(long)]
     pub series: bool,
+    /// Write the fitted G(s), its standard errors and provenance into a gripper file's [model].
+    #[command(flatten)]
+    pub write: crate::cmd::gripper::WriteArgs,
     /// Output.
     #[command(flatten)]
     pub output: OutputArgs,
@@ -440,6 +460,16 @@ pub enum MethodFlag {
     Thesis,
     /// Least squares with the sensitivity functions of §5.1, started from the thesis's procedure.
     Lsq,
+}
+
+impl MethodFlag {
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodFlag::Thesis => "thesis",
+            MethodFlag::Lsq => "lsq",
+        }
+    }
 }
 
 impl From<MethodFlag> for piezogrip_ident::Method {
@@ -541,6 +571,10 @@ pub struct LoopArgs {
         value_parser = loop_kind_parser()
     )]
     pub kind: LoopKind,
+    /// The gripper file's [controller] gains (K, ℓ), V/V, set from --gripper before the command
+    /// runs: the default gains of every command that closes the loop.
+    #[arg(skip)]
+    pub default_gains: Option<(f64, f64)>,
 }
 
 /// `fig1|fig23` → the thesis's [`LoopKind`] (the one loop enum of the host crates).
@@ -560,6 +594,16 @@ impl LoopArgs {
     pub fn name(self) -> &'static str {
         self.kind.name()
     }
+
+    /// The gains (K, ℓ), V/V: each flag given, else the gripper's [controller] value (the
+    /// embedded Rhino XR-1's is the thesis's Test 1, K = 300, ℓ = 25).
+    pub fn gains(self, gain: Option<f64>, rate_gain: Option<f64>) -> (f64, f64) {
+        let (k, l) = self.default_gains.unwrap_or((
+            piezogrip_thesis::TEST1.gain,
+            piezogrip_thesis::TEST1.rate_gain,
+        ));
+        (gain.unwrap_or(k), rate_gain.unwrap_or(l))
+    }
 }
 
 impl From<LoopArgs> for LoopKind {
@@ -572,20 +616,33 @@ impl From<LoopArgs> for LoopKind {
 #[derive(Debug, Args, Clone)]
 pub struct ModelArgs {
     /// Plant G(s), force signal (V) per drive voltage (V): an expression in s, or @FILE.json
-    /// with "num" and "den" (descending coefficients). Default: eq. (3).
-    #[arg(long, value_name = "EXPR", default_value = piezogrip_thesis::PLANT_EXPR)]
-    pub plant: String,
-    /// Rate sensor R(s), rate signal (V) per force signal (V). Default: eq. (4).
-    #[arg(long, value_name = "EXPR", default_value = piezogrip_thesis::RATE_SENSOR_EXPR)]
-    pub rate_sensor: String,
+    /// with "num" and "den" (descending coefficients). Default: the gripper's [model] (the
+    /// embedded Rhino XR-1's is eq. (3)).
+    #[arg(long, value_name = "EXPR")]
+    pub plant: Option<String>,
+    /// Rate sensor R(s), rate signal (V) per force signal (V). Default: the gripper's [model]
+    /// (eq. (4) for the Rhino XR-1).
+    #[arg(long, value_name = "EXPR")]
+    pub rate_sensor: Option<String>,
+    /// The gripper file's G(s) and R(s), set from --gripper before the command runs.
+    #[arg(skip)]
+    pub gripper: Option<(TransferFunction, TransferFunction)>,
 }
 
 impl ModelArgs {
     /// Parses both models.
     pub fn models(&self) -> Result<(TransferFunction, TransferFunction)> {
         Ok((
-            system("--plant", &self.plant)?,
-            system("--rate-sensor", &self.rate_sensor)?,
+            match (&self.plant, &self.gripper) {
+                (Some(p), _) => system("--plant", p)?,
+                (None, Some((g, _))) => g.clone(),
+                (None, None) => piezogrip_thesis::plant(),
+            },
+            match (&self.rate_sensor, &self.gripper) {
+                (Some(r), _) => system("--rate-sensor", r)?,
+                (None, Some((_, r))) => r.clone(),
+                (None, None) => piezogrip_thesis::rate_sensor(),
+            },
         ))
     }
 }
@@ -596,17 +653,12 @@ pub struct SystemArgs {
     /// The models.
     #[command(flatten)]
     pub models: ModelArgs,
-    /// Feedforward gain K (V/V).
+    /// Feedforward gain K (V/V). Default: the gripper's [controller] gain.
     #[arg(long, value_name = "K", allow_hyphen_values = true)]
-    pub gain: f64,
-    /// Rate feedback gain ℓ (V/V).
-    #[arg(
-        long,
-        value_name = "L",
-        default_value_t = 0.0,
-        allow_hyphen_values = true
-    )]
-    pub rate_gain: f64,
+    pub gain: Option<f64>,
+    /// Rate feedback gain ℓ (V/V). Default: the gripper's [controller] rate_gain.
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
+    pub rate_gain: Option<f64>,
     /// Loop architecture.
     #[command(flatten)]
     pub loop_kind: LoopArgs,
@@ -616,9 +668,10 @@ impl SystemArgs {
     /// The force loop the flags describe.
     pub fn force_loop(&self) -> Result<ForceLoop> {
         let (plant, rate_sensor) = self.models.models()?;
-        finite("--gain", self.gain)?;
-        finite("--rate-gain", self.rate_gain)?;
-        if self.gain == 0.0 {
+        let (gain, rate_gain) = self.loop_kind.gains(self.gain, self.rate_gain);
+        finite("--gain", gain)?;
+        finite("--rate-gain", rate_gain)?;
+        if gain == 0.0 {
             return Err(usage_msg("--gain 0: with K = 0 there is no loop"));
         }
         plant
@@ -631,8 +684,8 @@ impl SystemArgs {
             plant,
             rate_sensor,
             kind: self.loop_kind.into(),
-            gain: self.gain,
-            rate_gain: self.rate_gain,
+            gain,
+            rate_gain,
         })
     }
 }
@@ -688,14 +741,10 @@ pub struct RlocusArgs {
     /// The models.
     #[command(flatten)]
     pub models: ModelArgs,
-    /// Rate gain ℓ held fixed along the locus (V/V).
-    #[arg(
-        long,
-        value_name = "L",
-        default_value_t = 0.0,
-        allow_hyphen_values = true
-    )]
-    pub rate_gain: f64,
+    /// Rate gain ℓ held fixed along the locus (V/V). Default: the gripper's [controller]
+    /// rate_gain.
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
+    pub rate_gain: Option<f64>,
     /// Loop architecture.
     #[command(flatten)]
     pub loop_kind: LoopArgs,
@@ -840,6 +889,9 @@ pub struct TuneArgs {
     /// Seed of the Monte Carlo.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub seed: u64,
+    /// Write the tuned gains into a gripper file's [controller].
+    #[command(flatten)]
+    pub write: crate::cmd::gripper::WriteArgs,
     /// Output.
     #[command(flatten)]
     pub output: OutputArgs,
@@ -1001,6 +1053,13 @@ impl Command {
                 }
             }
             Command::Apparatus(a) => {
+                if let Some(p) = &a.out {
+                    v.push(("--out", p.clone(), a.force));
+                }
+            }
+            Command::Init(a) => v.push(("--out", a.out.clone(), a.force)),
+            Command::Linearize(a) => both(&a.output, None),
+            Command::FirmwareConfig(a) => {
                 if let Some(p) = &a.out {
                     v.push(("--out", p.clone(), a.force));
                 }

@@ -34,6 +34,7 @@
 pub mod controller;
 pub mod emit;
 pub mod error;
+pub mod linearize;
 pub mod model;
 pub mod write;
 

@@ -307,7 +307,8 @@ pub fn margins(a: MarginsArgs) -> Result<()> {
 
 pub fn rlocus(a: RlocusArgs) -> Result<()> {
     let (plant, rate_sensor) = a.models.models()?;
-    finite("--rate-gain", a.rate_gain)?;
+    let rate_gain = a.loop_kind.gains(None, a.rate_gain).1;
+    finite("--rate-gain", rate_gain)?;
     let range = range3("--gains", &a.gains)?;
     let gains = range.values("--gains").map_err(usage("--gains"))?;
     let fl = ForceLoop {
@@ -315,7 +316,7 @@ pub fn rlocus(a: RlocusArgs) -> Result<()> {
         rate_sensor,
         kind: a.loop_kind.into(),
         gain: 1.0,
-        rate_gain: a.rate_gain,
+        rate_gain,
     };
     let (pa, pb) = fl.locus_polys();
     let rl = root_locus(&pa, &pb, &gains).map_err(failure("root locus"))?;
@@ -357,7 +358,7 @@ pub fn rlocus(a: RlocusArgs) -> Result<()> {
         let fig = piezogrip_plot::presets::locus(
             &format!(
                 "Root locus against K, ℓ = {} ({})",
-                a.rate_gain,
+                rate_gain,
                 fl.kind.name()
             ),
             &format!("K ∈ [{}, {}]", range.from, range.to),
@@ -416,7 +417,7 @@ pub fn rlocus(a: RlocusArgs) -> Result<()> {
         Format::Text => {
             let mut s = format!(
                 "Root locus against K, ℓ = {} ({})\nopen-loop poles: {}\nzeros: {}\n",
-                a.rate_gain,
+                rate_gain,
                 fl.kind.name(),
                 features
                     .poles

@@ -148,7 +148,75 @@ fn plant(a: IdentifyPlantArgs) -> Result<()> {
         );
         crate::cmd::show::plot_to(path, &fig, a.output.force)?;
     }
-    emit(&a.output, a.series, &report, report.summary())
+    emit(&a.output, a.series, &report, report.summary())?;
+    if let Some(target) = a.write.target()? {
+        let section = |rate_sensor| model_section(&a, report.summary(), rate_sensor);
+        let section = section_with_file_sensor(&target, section)?;
+        crate::cmd::gripper::write_into(&target, "the fitted G(s) into [model]", |t| {
+            piezogrip_gripper::write::set_model(t, &section, a.output.force)
+        })?;
+    }
+    Ok(())
+}
+
+/// The `[model]` a plant fit gives: G(s) with its standard errors and provenance; R(s) is the
+/// target file's (a plant fit says nothing about it).
+fn model_section(
+    a: &IdentifyPlantArgs,
+    s: &piezogrip_ident::PlantSummary,
+    rate_sensor: piezogrip_gripper::TfText,
+) -> Result<piezogrip_gripper::ModelSection> {
+    use piezogrip_gripper::StdError;
+    let g = s
+        .transfer_function()
+        .map_err(crate::error::failure("the fitted model"))?;
+    let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    let se = &s.std_errors;
+    let skip = se.poles.len().saturating_sub(s.model.b.len());
+    let errors = [
+        ("plant_gain".to_string(), StdError::One(nan(se.gain))),
+        (
+            "plant_zeros".to_string(),
+            StdError::Many(se.zeros.iter().map(|x| nan(*x)).collect()),
+        ),
+        (
+            "plant_poles".to_string(),
+            StdError::Many(se.poles.iter().skip(skip).map(|x| nan(*x)).collect()),
+        ),
+    ];
+    let files: Vec<String> = a.data.iter().map(|p| p.display().to_string()).collect();
+    // Valid from 2π over the longest fitted stretch to the fastest fitted pole or zero.
+    let longest = s
+        .records
+        .iter()
+        .map(|r| r.fit_end_time - r.trigger_time)
+        .fold(0.0f64, f64::max);
+    let fastest = s.model.a.iter().chain(&s.model.b).copied().fold(0.0f64, f64::max);
+    Ok(piezogrip_gripper::ModelSection {
+        source: format!(
+            "identified from {} ({} fit, {} zero(s), {} pole(s); NRMSE {:.2} %)",
+            files.join(", "),
+            a.method.name(),
+            s.model.a.len(),
+            s.model.b.len() + 1,
+            100.0 * s.fit.nrmse
+        ),
+        plant: piezogrip_gripper::model::expr(&g),
+        rate_sensor,
+        standard_errors: Some(errors.into_iter().collect()),
+        valid_from: (longest > 0.0).then(|| std::f64::consts::TAU / longest),
+        valid_to: (fastest > 0.0).then_some(fastest),
+        written_hash: None,
+    })
+}
+
+/// Builds the section with the rate sensor now in the target gripper file.
+fn section_with_file_sensor(
+    target: &std::path::Path,
+    build: impl FnOnce(piezogrip_gripper::TfText) -> Result<piezogrip_gripper::ModelSection>,
+) -> Result<piezogrip_gripper::ModelSection> {
+    let (_, g) = crate::cmd::gripper::read("--write", target)?;
+    build(g.model.section.rate_sensor.clone())
 }
 
 fn sensor(a: IdentifySensorArgs) -> Result<()> {

@@ -1,6 +1,7 @@
 //! One module per command family.
 
 mod analysis;
+pub mod gripper;
 mod identify;
 mod pil;
 mod reproduce;
@@ -14,7 +15,10 @@ use crate::error::Result;
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     crate::args::preflight(&cli.command)?;
-    match cli.command {
+    let loaded = gripper::load(cli.gripper.as_deref())?;
+    let mut command = cli.command;
+    gripper::apply(&mut command, &loaded);
+    match command {
         Command::Reproduce(a) => reproduce::run(a),
         Command::Step(a) => analysis::step(a),
         Command::Margins(a) => analysis::margins(a),
@@ -25,6 +29,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Experiments(a) => simulate::experiments(a),
         Command::Digital(a) => simulate::digital(a),
         Command::Apparatus(a) => simulate::apparatus(a),
+        Command::Init(a) => gripper::init(a, &loaded),
+        Command::Linearize(a) => gripper::linearize(a),
+        Command::FirmwareConfig(a) => gripper::firmware_config(a, &loaded),
         Command::Identify(c) => identify::run(c),
         Command::Pil(a) => pil::run(a),
         Command::Figures(a) => show::figures_cmd(a),

@@ -2,7 +2,6 @@
 //! with the simulated apparatus, summarised as `simulate --controller digital` is.
 
 use crate::args::{PilArgs, finite};
-use crate::cmd::simulate::load_apparatus;
 use crate::error::{CliError, Result, usage_msg};
 use crate::output::{Format, Sink, json};
 use piezogrip_pil::{
@@ -21,7 +20,7 @@ fn pil_error(e: piezogrip_pil::Error) -> CliError {
 }
 
 pub fn run(a: PilArgs) -> Result<()> {
-    let apparatus = load_apparatus(a.apparatus.path.as_deref())?;
+    let apparatus = a.apparatus.load()?;
     let scenario = PilScenario::parse(&a.scenario).ok_or_else(|| {
         usage_msg(format!(
             "--scenario {}: expected force-step, impact or grasp",
@@ -42,8 +41,11 @@ pub fn run(a: PilArgs) -> Result<()> {
         scenario,
         sample_rate: rate,
         law: a.loop_kind.into(),
-        gain: opt("--gain", a.gain)?,
-        rate_gain: opt("--rate-gain", a.rate_gain)?,
+        gain: opt("--gain", a.gain.or(a.loop_kind.default_gains.map(|g| g.0)))?,
+        rate_gain: opt(
+            "--rate-gain",
+            a.rate_gain.or(a.loop_kind.default_gains.map(|g| g.1)),
+        )?,
         t_end: opt("--t-end", a.t_end)?,
         target: finite("--target", a.target)?,
         seed: a.seed,

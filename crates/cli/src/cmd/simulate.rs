@@ -88,12 +88,9 @@ fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
         piezogrip_thesis::LoopKind::Fig23 => piezogrip_firmware::Law::Fig23,
     };
     opts.controller = opts.controller.at_sample_period(Seconds((1.0 / hz) as f32));
-    if let Some(k) = a.gain {
-        opts.controller.gain = finite("--gain", k)? as f32;
-    }
-    if let Some(l) = a.rate_gain {
-        opts.controller.rate_gain = finite("--rate-gain", l)? as f32;
-    }
+    let (k, l) = a.loop_kind.gains(a.gain, a.rate_gain);
+    opts.controller.gain = finite("--gain", k)? as f32;
+    opts.controller.rate_gain = finite("--rate-gain", l)? as f32;
     if let Some(t) = a.t_end {
         opts.t_end = finite("--t-end", t)?;
     }
@@ -155,7 +152,7 @@ fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
 }
 
 pub fn digital(a: DigitalArgs) -> Result<()> {
-    let apparatus = load_apparatus(a.apparatus.path.as_deref())?;
+    let apparatus = a.apparatus.load()?;
     let rates: Vec<f64> = a
         .rates
         .split(',')
@@ -168,8 +165,9 @@ pub fn digital(a: DigitalArgs) -> Result<()> {
                 .and_then(|v| finite("--rates", v))
         })
         .collect::<Result<_>>()?;
-    let gain = finite("--gain", a.gain)?;
-    let rate_gain = finite("--rate-gain", a.rate_gain)?;
+    let (gain, rate_gain) = a.loop_kind.gains(a.gain, a.rate_gain);
+    let gain = finite("--gain", gain)?;
+    let rate_gain = finite("--rate-gain", rate_gain)?;
     let s = piezogrip_sim::sil::digital_sweep(
         &apparatus,
         &rates,
@@ -280,12 +278,9 @@ fn slip_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
     } else {
         SlipOptions::lift(mass, mu, grip, detection, a.seed)
     };
-    if let Some(k) = a.gain {
-        opts.controller.gain = finite("--gain", k)? as f32;
-    }
-    if let Some(l) = a.rate_gain {
-        opts.controller.rate_gain = finite("--rate-gain", l)? as f32;
-    }
+    let (k, l) = a.loop_kind.gains(a.gain, a.rate_gain);
+    opts.controller.gain = finite("--gain", k)? as f32;
+    opts.controller.rate_gain = finite("--rate-gain", l)? as f32;
     let run = run_slip(&apparatus, &opts, false).map_err(sim_error)?;
     let m = &run.summary;
     let text = match a.output.format {
@@ -419,7 +414,7 @@ fn check_scenario_flags(a: &SimulateArgs) -> Result<()> {
 }
 
 pub fn simulate(a: SimulateArgs) -> Result<()> {
-    let apparatus = load_apparatus(a.apparatus.path.as_deref())?;
+    let apparatus = a.apparatus.load()?;
     check_scenario_flags(&a)?;
     check_cost(&a, &apparatus)?;
     let Some(scenario) = a.scenario.scenario() else {
@@ -469,8 +464,11 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         (None, None) => None,
     };
     let options = ScenarioOptions {
-        gain: opt("--gain", a.gain)?,
-        rate_gain: opt("--rate-gain", a.rate_gain)?,
+        gain: opt("--gain", a.gain.or(a.loop_kind.default_gains.map(|g| g.0)))?,
+        rate_gain: opt(
+            "--rate-gain",
+            a.rate_gain.or(a.loop_kind.default_gains.map(|g| g.1)),
+        )?,
         power_stage: a.power_stage.map(|p| match p {
             PowerStageFlag::Pwm => PowerStageKind::Pwm,
             PowerStageFlag::Linear => PowerStageKind::Linear,
@@ -597,7 +595,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
 }
 
 pub fn experiments(a: ExperimentsArgs) -> Result<()> {
-    let apparatus = load_apparatus(a.apparatus.path.as_deref())?;
+    let apparatus = a.apparatus.load()?;
     let claims = run_experiments(&apparatus).map_err(sim_error)?;
     let text = match a.output.format {
         Format::Json => json(&claims)?,

@@ -71,7 +71,7 @@ fn problem(a: &TuneArgs) -> Result<Problem> {
 
 /// The apparatus evaluator the flags describe.
 fn rig(p: &Problem, r: &ApparatusModelArgs, seed: u64) -> Result<ApparatusEval> {
-    let app = crate::cmd::simulate::load_apparatus(r.apparatus.path.as_deref())?;
+    let app = r.apparatus.load()?;
     let (test, default_t) = match r.test {
         TestFlag::ForceStep => (Test::ForceStep, 2.0),
         TestFlag::Impact => (Test::Impact, 1.0),
@@ -282,7 +282,14 @@ fn robust(a: &TuneArgs, p: Problem, samples: usize) -> Result<()> {
 
 pub fn tune(a: TuneArgs) -> Result<()> {
     let p = problem(&a)?;
+    let target = a.write.target()?;
     if let Some(samples) = a.robust {
+        if target.is_some() {
+            return Err(crate::error::usage_msg(
+                "--write with --robust: write the robust gains with `tune` without --robust, or \
+                 edit [controller] by hand",
+            ));
+        }
         return robust(&a, p, samples);
     }
     let rig = match a.model {
@@ -362,7 +369,14 @@ pub fn tune(a: TuneArgs) -> Result<()> {
             s
         }
     };
-    Sink::new(a.output.out, a.output.force).emit(&text)
+    Sink::new(a.output.out.clone(), a.output.force).emit(&text)?;
+    if let Some(path) = target {
+        let (k, l) = (best.best.gain, best.best.rate_gain);
+        crate::cmd::gripper::write_into(&path, "the tuned gains into [controller]", |t| {
+            piezogrip_gripper::write::set_gains(t, k, l, a.output.force)
+        })?;
+    }
+    Ok(())
 }
 
 /// Threads the sweep runs on (rayon's pool).

@@ -1,0 +1,189 @@
+//! The gripper file on the command line (issue 11): `init`, `--gripper` as every command's
+//! defaults (checked against the same run given as flags), bad files (exit 2, line and column,
+//! nothing written), `firmware-config` (the committed example config is what it emits), and
+//! write-back (`tune --write`: only the gains change; a hand edit is refused without --force).
+
+mod common;
+use common::{fails, json, run};
+use std::path::{Path, PathBuf};
+
+fn init(dir: &Path) -> PathBuf {
+    let p = dir.join("gripper.toml");
+    let o = run(&["init", "--out", p.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    p
+}
+
+fn edit(p: &Path, from: &str, to: &str) {
+    let t = std::fs::read_to_string(p).unwrap();
+    assert!(t.contains(from), "{from}");
+    std::fs::write(p, t.replacen(from, to, 1)).unwrap();
+}
+
+#[test]
+fn init_writes_the_commented_template_and_refuses_to_overwrite() {
+    let d = tempfile::tempdir().unwrap();
+    let p = init(d.path());
+    let text = std::fs::read_to_string(&p).unwrap();
+    // The template itself, plus a written_hash per written section.
+    let template = piezogrip_gripper_template();
+    assert!(text.starts_with(&template[..template.find("\n[model]").unwrap()]));
+    assert_eq!(text.matches("written_hash = \"fnv1a64:").count(), 2);
+    let (code, err) = fails(&["init", "--out", p.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(&p).unwrap(), text);
+}
+
+/// The template's text, read from the gripper crate's source (the CLI does not link it in tests).
+fn piezogrip_gripper_template() -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../gripper/src/rhino_xr1.toml"),
+    )
+    .unwrap()
+}
+
+/// K and ℓ come from [controller], the model from [model], the same for every command; flags
+/// override. Each run with the file is compared with the same run given as flags.
+#[test]
+fn gripper_file_sets_every_commands_defaults() {
+    let d = tempfile::tempdir().unwrap();
+    let p = init(d.path());
+    let g = p.to_str().unwrap();
+    // No file: step and margins default to the Rhino XR-1's K = 300, ℓ = 25 (as simulate does).
+    assert_eq!(
+        json(&["step", "--format", "json"]),
+        json(&["step", "--gain", "300", "--rate-gain", "25", "--format", "json"])
+    );
+    edit(&p, "gain = 300.0", "gain = 420.0");
+    edit(&p, "rate_gain = 25.0", "rate_gain = 12.5");
+    let plant = "1200*(s+4)/(s*(s+80)*(s+40)*(s+12))";
+    edit(
+        &p,
+        "plant = \"830*(s+5.2)/(s*(s+100)*(s+50)*(s+15))\"",
+        &format!("plant = \"{plant}\""),
+    );
+    let flags = ["--gain", "420", "--rate-gain", "12.5", "--plant", plant];
+    for cmd in ["step", "margins"] {
+        let with_file = json(&["--gripper", g, cmd, "--format", "json"]);
+        let mut a = vec![cmd, "--format", "json"];
+        a.extend(flags);
+        assert_eq!(with_file, json(&a), "{cmd}");
+    }
+    // rlocus: ℓ and the plant from the file.
+    let with_file = json(&["rlocus", "--gripper", g, "--gains", "0:800:9", "--format", "json"]);
+    let by_flags = json(&[
+        "rlocus", "--rate-gain", "12.5", "--plant", plant, "--gains", "0:800:9", "--format", "json",
+    ]);
+    assert_eq!(with_file, by_flags);
+    // Flags still override the file.
+    assert_eq!(
+        json(&["step", "--gripper", g, "--gain", "200", "--plant", "830*(s+5.2)/(s*(s+100)*(s+50)*(s+15))", "--format", "json"]),
+        json(&["step", "--gain", "200", "--rate-gain", "12.5", "--format", "json"])
+    );
+    // simulate takes K and ℓ from the file too (its summary names them).
+    let s = json(&[
+        "simulate", "--gripper", g, "--scenario", "force-step", "--t-end", "0.3", "--format", "json",
+    ]);
+    let f = json(&[
+        "simulate", "--gain", "420", "--rate-gain", "12.5", "--scenario", "force-step", "--t-end", "0.3",
+        "--format", "json",
+    ]);
+    assert_eq!(s["summary"], f["summary"]);
+}
+
+/// Each bad file: exit 2, the file, field, line and column in the message, and no output file.
+#[test]
+fn bad_gripper_files_are_usage_errors_and_write_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let p = init(d.path());
+    let good = std::fs::read_to_string(&p).unwrap();
+    let out = d.path().join("out.json");
+    let cases: [(&str, &str, &[&str]); 5] = [
+        ("gain = 300.0", "gain = \"high\"", &["controller", "line"]),
+        ("backlash = 0.2", "backlash = 3.0", &["apparatus.gearbox.backlash", "line", "column", "3.0"]),
+        ("[apparatus.motor]\n", "[apparatus.motor]\nrotor_mass = 1.0\n", &["rotor_mass", "armature_resistance"]),
+        (
+            "rate_sensor = \"1e6*s/(s^2+1.4e4*s+1.8e9)\"",
+            "rate_sensor = \"1e6*s/(s^2-1.4e4*s+1.8e9)\"",
+            &["model.rate_sensor", "stable", "line"],
+        ),
+        (
+            "plant = \"830*(s+5.2)/(s*(s+100)*(s+50)*(s+15))\"",
+            "plant = \"s^5/(s+1)\"",
+            &["model.plant", "improper", "line"],
+        ),
+    ];
+    for (from, to, needles) in cases {
+        std::fs::write(&p, good.replacen(from, to, 1)).unwrap();
+        let (code, err) = fails(&[
+            "margins", "--gripper", p.to_str().unwrap(), "--format", "json", "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{to}: {err}");
+        assert!(err.contains("gripper.toml"), "{err}");
+        for n in needles {
+            assert!(err.contains(n), "{to}: missing {n} in {err}");
+        }
+        assert!(!out.exists(), "{to}: wrote {}", out.display());
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+}
+
+/// The committed example config is exactly what `firmware-config` emits for the default
+/// gripper (regenerate it with the command in `examples/from_gripper.rs` when this fails);
+/// JSON and TOML carry the same gains.
+#[test]
+fn firmware_config_matches_the_committed_example() {
+    let o = run(&["firmware-config", "--format", "rust"]);
+    assert!(o.status.success());
+    let emitted = String::from_utf8(o.stdout).unwrap();
+    let committed = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../firmware/examples/gripper_config/rhino_xr1.rs"),
+    )
+    .unwrap();
+    assert_eq!(emitted, committed);
+    assert!(emitted.contains("gain: 300.0,") && emitted.contains("rate_gain: 25.0,"));
+    assert!(emitted.contains("sample_period: Seconds(0.001),"));
+    let j = json(&["firmware-config", "--format", "json"]);
+    assert_eq!(j["gain"], 300.0);
+    assert_eq!(j["sample_rate"], 1000.0);
+    let o = run(&["firmware-config", "--format", "toml"]);
+    let t = String::from_utf8(o.stdout).unwrap();
+    assert!(t.contains("[controller]") && t.contains("rate_gain = 25.0"), "{t}");
+}
+
+/// `tune --write` changes the two gains and the hash and nothing else; a hand edit of a gain
+/// since then is refused (exit 2, file unchanged) unless --force.
+#[test]
+fn tune_writes_gains_back_and_guards_hand_edits() {
+    let d = tempfile::tempdir().unwrap();
+    let p = init(d.path());
+    let g = p.to_str().unwrap();
+    let before = std::fs::read_to_string(&p).unwrap();
+    let v = json(&["tune", "--gripper", g, "--write", "--format", "json"]);
+    let after = std::fs::read_to_string(&p).unwrap();
+    let (k, l) = (v["gain"].as_f64().unwrap(), v["rate_gain"].as_f64().unwrap());
+    let changed: Vec<(&str, &str)> =
+        before.lines().zip(after.lines()).filter(|(a, b)| a != b).collect();
+    assert_eq!(before.lines().count(), after.lines().count());
+    assert_eq!(changed.len(), 3, "{changed:?}");
+    assert_eq!(changed[0].1, format!("gain = {k:?}"));
+    assert_eq!(changed[1].1, format!("rate_gain = {l:?}"));
+    // The written gains are now every command's default.
+    assert_eq!(
+        json(&["step", "--gripper", g, "--format", "json"]),
+        json(&["step", "--gain", &k.to_string(), "--rate-gain", &l.to_string(), "--format", "json"])
+    );
+    // A hand edit is refused, and the file is left as it was.
+    edit(&p, &format!("gain = {k:?}"), "gain = 333.0");
+    let edited = std::fs::read_to_string(&p).unwrap();
+    let (code, err) = fails(&["tune", "--gripper", g, "--write"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("edited by hand") && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(&p).unwrap(), edited);
+    let o = run(&["tune", "--gripper", g, "--write", "--force"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!std::fs::read_to_string(&p).unwrap().contains("gain = 333.0"));
+}
