@@ -64,13 +64,51 @@ pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
-/// A TOML reader error at its place.
+/// A TOML reader error at its place, prefixed with the field path found there.
 pub(crate) fn from_toml(text: &str, e: &toml::de::Error) -> Error {
     let (line, column) = e.span().map_or((1, 1), |s| line_column(text, s.start));
+    let message = e.message().trim().to_string();
+    let path = e.span().and_then(|s| {
+        let doc = toml_edit::Document::parse(text).ok()?;
+        let mut path = Vec::new();
+        path_at(doc.as_table(), s.start, &mut path);
+        (!path.is_empty()).then(|| path.join("."))
+    });
     Error::Syntax {
         line,
         column,
-        message: e.message().trim().to_string(),
+        message: match path {
+            Some(p) => format!("{p}: {message}"),
+            None => message,
+        },
+    }
+}
+
+/// The key path whose key or value span holds `offset` (the deepest one).
+fn path_at(table: &dyn toml_edit::TableLike, offset: usize, path: &mut Vec<String>) {
+    for (k, item) in table.iter() {
+        let in_key = table
+            .key(k)
+            .and_then(|key| key.span())
+            .is_some_and(|s| s.contains(&offset));
+        let in_item = item.span().is_some_and(|s| s.contains(&offset));
+        if in_key || in_item {
+            path.push(k.to_string());
+            if let Some(t) = item.as_table_like() {
+                path_at(t, offset, path);
+            }
+            return;
+        }
+        // A [table] header's span covers only the header: look inside every table.
+        if let Some(t) = item.as_table_like() {
+            let before = path.len();
+            path.push(k.to_string());
+            path_at(t, offset, path);
+            if path.len() > before + 1 {
+                return;
+            }
+            path.truncate(before);
+        }
     }
 }
 

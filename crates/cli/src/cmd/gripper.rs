@@ -90,6 +90,7 @@ pub struct WriteArgs {
     /// value, into the --gripper file. Refuses a section edited by hand since the last write
     /// unless --force.
     #[arg(
+        id = "write",
         long = "write",
         value_name = "GRIPPER.toml",
         num_args = 0..=1,
@@ -251,6 +252,19 @@ pub fn write_into(
     Ok(())
 }
 
+/// `x` to 4 significant digits (a fit's numbers carry no more).
+fn sig(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() {
+        format!("{x}")
+    } else if (1e-3..1e5).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
 /// `linearize`.
 pub fn linearize(a: LinearizeArgs) -> Result<()> {
     let apparatus = a.apparatus.load()?;
@@ -273,7 +287,7 @@ pub fn linearize(a: LinearizeArgs) -> Result<()> {
             anyhow::Error::new(other).context("linearize"),
         ),
     })?;
-    let n = crate::args::num;
+    let n = sig;
     let text = match a.output.format {
         Format::Json => json(&l)?,
         Format::Csv => {

@@ -6,7 +6,7 @@ mod identify;
 mod pil;
 mod reproduce;
 mod show;
-mod simulate;
+pub mod simulate;
 mod tune;
 
 use crate::args::{Cli, Command};
