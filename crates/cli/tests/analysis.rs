@@ -10,7 +10,15 @@ use common::{fails, json, run};
 
 #[test]
 fn step_json_has_the_documented_fields() {
-    let v = json(&["step", "--gain", "300", "--rate-gain", "0", "--format", "json"]);
+    let v = json(&[
+        "step",
+        "--gain",
+        "300",
+        "--rate-gain",
+        "0",
+        "--format",
+        "json",
+    ]);
     assert_eq!(v["stable"], true);
     let info = &v["step_info"];
     for key in [
@@ -56,7 +64,15 @@ fn step_csv_is_a_time_series() {
 
 #[test]
 fn margins_critical_gain_matches_independent_root_scan() {
-    let v = json(&["margins", "--gain", "300", "--rate-gain", "0", "--format", "json"]);
+    let v = json(&[
+        "margins",
+        "--gain",
+        "300",
+        "--rate-gain",
+        "0",
+        "--format",
+        "json",
+    ]);
     let kc = v["critical_gain"].as_f64().unwrap();
     assert!((kc - 1192.352973515).abs() < 1e-6, "{kc}");
     // The loop gain scales with K, so K·GM is the same critical gain.
@@ -68,7 +84,15 @@ fn margins_critical_gain_matches_independent_root_scan() {
 
 #[test]
 fn rlocus_csv_has_a_row_per_gain_and_branch() {
-    let out = run(&["rlocus", "--rate-gain", "0", "--gains", "0:1000:11", "--format", "csv"]);
+    let out = run(&[
+        "rlocus",
+        "--rate-gain",
+        "0",
+        "--gains",
+        "0:1000:11",
+        "--format",
+        "csv",
+    ]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     // ℓ = 0: the proportional loop has four poles.
@@ -104,9 +128,33 @@ fn reproduce_lists_every_claim_with_a_verdict() {
 #[test]
 fn bad_input_is_a_usage_error() {
     for args in [
-        vec!["step", "--gain", "300", "--rate-gain", "0", "--plant", "830*(s+5.2"],
-        vec!["step", "--gain", "300", "--rate-gain", "0", "--plant", "s^2/(s+1)"],
-        vec!["step", "--gain", "300", "--rate-gain", "0", "--plant", "1/(s-s)"],
+        vec![
+            "step",
+            "--gain",
+            "300",
+            "--rate-gain",
+            "0",
+            "--plant",
+            "830*(s+5.2",
+        ],
+        vec![
+            "step",
+            "--gain",
+            "300",
+            "--rate-gain",
+            "0",
+            "--plant",
+            "s^2/(s+1)",
+        ],
+        vec![
+            "step",
+            "--gain",
+            "300",
+            "--rate-gain",
+            "0",
+            "--plant",
+            "1/(s-s)",
+        ],
         vec!["step", "--gain", "nan", "--rate-gain", "0"],
         vec!["step", "--gain", "300", "--rate-gain", "0", "--dt", "-1"],
         vec!["step", "--gain", "300", "--rate-gain", "0", "--t-end", "0"],
@@ -134,12 +182,32 @@ fn out_is_atomic_and_refuses_to_overwrite() {
     let path = dir.path().join("s.json");
     let p = path.to_str().unwrap();
     assert!(
-        run(&["step", "--gain", "300", "--rate-gain", "0", "--format", "json", "--out", p])
-            .status
-            .success()
+        run(&[
+            "step",
+            "--gain",
+            "300",
+            "--rate-gain",
+            "0",
+            "--format",
+            "json",
+            "--out",
+            p
+        ])
+        .status
+        .success()
     );
     let first = std::fs::read(&path).unwrap();
-    let (code, err) = fails(&["step", "--gain", "500", "--rate-gain", "0", "--format", "json", "--out", p]);
+    let (code, err) = fails(&[
+        "step",
+        "--gain",
+        "500",
+        "--rate-gain",
+        "0",
+        "--format",
+        "json",
+        "--out",
+        p,
+    ]);
     assert_eq!(code, 2, "{err}");
     assert_eq!(
         std::fs::read(&path).unwrap(),
@@ -148,7 +216,16 @@ fn out_is_atomic_and_refuses_to_overwrite() {
     );
     assert!(
         run(&[
-            "step", "--gain", "500", "--rate-gain", "0", "--format", "json", "--out", p, "--force"
+            "step",
+            "--gain",
+            "500",
+            "--rate-gain",
+            "0",
+            "--format",
+            "json",
+            "--out",
+            p,
+            "--force"
         ])
         .status
         .success()
@@ -156,7 +233,15 @@ fn out_is_atomic_and_refuses_to_overwrite() {
     assert_ne!(std::fs::read(&path).unwrap(), first);
     // No temporary files are left behind.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
-    let (code, _) = fails(&["step", "--gain", "300", "--rate-gain", "0", "--out", "/nonexistent-dir/x.json"]);
+    let (code, _) = fails(&[
+        "step",
+        "--gain",
+        "300",
+        "--rate-gain",
+        "0",
+        "--out",
+        "/nonexistent-dir/x.json",
+    ]);
     assert_eq!(code, 2);
 }
 
@@ -170,8 +255,26 @@ fn fitted_model_file_is_accepted_as_plant() {
     )
     .unwrap();
     let arg = format!("@{}", path.display());
-    let a = json(&["step", "--gain", "300", "--rate-gain", "0", "--plant", &arg, "--format", "json"]);
-    let b = json(&["step", "--gain", "300", "--rate-gain", "0", "--format", "json"]);
+    let a = json(&[
+        "step",
+        "--gain",
+        "300",
+        "--rate-gain",
+        "0",
+        "--plant",
+        &arg,
+        "--format",
+        "json",
+    ]);
+    let b = json(&[
+        "step",
+        "--gain",
+        "300",
+        "--rate-gain",
+        "0",
+        "--format",
+        "json",
+    ]);
     assert_eq!(a["step_info"], b["step_info"]);
 }
 
@@ -199,7 +302,15 @@ fn rlocus_reports_only_features_inside_the_gain_range() {
     }
     // The ℓ = 0 locus of eq. (3) crosses the jω axis at the critical gain 1192.4 (Routh), inside
     // 0..2000 and so listed; outside 0..1000 and so not.
-    let v = common::json(&["rlocus", "--rate-gain", "0", "--gains", "0:2000:401", "--format", "json"]);
+    let v = common::json(&[
+        "rlocus",
+        "--rate-gain",
+        "0",
+        "--gains",
+        "0:2000:401",
+        "--format",
+        "json",
+    ]);
     assert!(
         v["features"]["axis_crossings"]
             .as_array()
@@ -207,7 +318,15 @@ fn rlocus_reports_only_features_inside_the_gain_range() {
             .iter()
             .any(|c| { (c["gain"].as_f64().unwrap() - 1192.35).abs() < 0.5 })
     );
-    let v = common::json(&["rlocus", "--rate-gain", "0", "--gains", "0:1000:201", "--format", "json"]);
+    let v = common::json(&[
+        "rlocus",
+        "--rate-gain",
+        "0",
+        "--gains",
+        "0:1000:201",
+        "--format",
+        "json",
+    ]);
     assert!(
         v["features"]["axis_crossings"]
             .as_array()

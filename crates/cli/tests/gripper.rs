@@ -53,7 +53,15 @@ fn gripper_file_sets_every_commands_defaults() {
     // No file: step and margins default to the Rhino XR-1's K = 300, ℓ = 25 (as simulate does).
     assert_eq!(
         json(&["step", "--format", "json"]),
-        json(&["step", "--gain", "300", "--rate-gain", "25", "--format", "json"])
+        json(&[
+            "step",
+            "--gain",
+            "300",
+            "--rate-gain",
+            "25",
+            "--format",
+            "json"
+        ])
     );
     edit(&p, "gain = 300.0", "gain = 420.0");
     edit(&p, "rate_gain = 25.0", "rate_gain = 12.5");
@@ -71,23 +79,74 @@ fn gripper_file_sets_every_commands_defaults() {
         assert_eq!(with_file, json(&a), "{cmd}");
     }
     // rlocus: ℓ and the plant from the file.
-    let with_file = json(&["rlocus", "--gripper", g, "--gains", "0:800:9", "--format", "json"]);
+    let with_file = json(&[
+        "rlocus",
+        "--gripper",
+        g,
+        "--gains",
+        "0:800:9",
+        "--format",
+        "json",
+    ]);
     let by_flags = json(&[
-        "rlocus", "--rate-gain", "12.5", "--plant", plant, "--gains", "0:800:9", "--format", "json",
+        "rlocus",
+        "--rate-gain",
+        "12.5",
+        "--plant",
+        plant,
+        "--gains",
+        "0:800:9",
+        "--format",
+        "json",
     ]);
     assert_eq!(with_file, by_flags);
     // Flags still override the file.
     assert_eq!(
-        json(&["step", "--gripper", g, "--gain", "200", "--plant", "830*(s+5.2)/(s*(s+100)*(s+50)*(s+15))", "--format", "json"]),
-        json(&["step", "--gain", "200", "--rate-gain", "12.5", "--format", "json"])
+        json(&[
+            "step",
+            "--gripper",
+            g,
+            "--gain",
+            "200",
+            "--plant",
+            "830*(s+5.2)/(s*(s+100)*(s+50)*(s+15))",
+            "--format",
+            "json"
+        ]),
+        json(&[
+            "step",
+            "--gain",
+            "200",
+            "--rate-gain",
+            "12.5",
+            "--format",
+            "json"
+        ])
     );
     // simulate takes K and ℓ from the file too (its summary names them).
     let s = json(&[
-        "simulate", "--gripper", g, "--scenario", "force-step", "--t-end", "0.3", "--format", "json",
+        "simulate",
+        "--gripper",
+        g,
+        "--scenario",
+        "force-step",
+        "--t-end",
+        "0.3",
+        "--format",
+        "json",
     ]);
     let f = json(&[
-        "simulate", "--gain", "420", "--rate-gain", "12.5", "--scenario", "force-step", "--t-end", "0.3",
-        "--format", "json",
+        "simulate",
+        "--gain",
+        "420",
+        "--rate-gain",
+        "12.5",
+        "--scenario",
+        "force-step",
+        "--t-end",
+        "0.3",
+        "--format",
+        "json",
     ]);
     assert_eq!(s["summary"], f["summary"]);
 }
@@ -101,8 +160,16 @@ fn bad_gripper_files_are_usage_errors_and_write_nothing() {
     let out = d.path().join("out.json");
     let cases: [(&str, &str, &[&str]); 5] = [
         ("gain = 300.0", "gain = \"high\"", &["controller", "line"]),
-        ("backlash = 0.2", "backlash = 3.0", &["apparatus.gearbox.backlash", "line", "column", "3.0"]),
-        ("[apparatus.motor]\n", "[apparatus.motor]\nrotor_mass = 1.0\n", &["rotor_mass", "armature_resistance"]),
+        (
+            "backlash = 0.2",
+            "backlash = 3.0",
+            &["apparatus.gearbox.backlash", "line", "column", "3.0"],
+        ),
+        (
+            "[apparatus.motor]\n",
+            "[apparatus.motor]\nrotor_mass = 1.0\n",
+            &["rotor_mass", "armature_resistance"],
+        ),
         (
             "rate_sensor = \"1e6*s/(s^2+1.4e4*s+1.8e9)\"",
             "rate_sensor = \"1e6*s/(s^2-1.4e4*s+1.8e9)\"",
@@ -117,7 +184,12 @@ fn bad_gripper_files_are_usage_errors_and_write_nothing() {
     for (from, to, needles) in cases {
         std::fs::write(&p, good.replacen(from, to, 1)).unwrap();
         let (code, err) = fails(&[
-            "margins", "--gripper", p.to_str().unwrap(), "--format", "json", "--out",
+            "margins",
+            "--gripper",
+            p.to_str().unwrap(),
+            "--format",
+            "json",
+            "--out",
             out.to_str().unwrap(),
         ]);
         assert_eq!(code, 2, "{to}: {err}");
@@ -151,7 +223,10 @@ fn firmware_config_matches_the_committed_example() {
     assert_eq!(j["sample_rate"], 1000.0);
     let o = run(&["firmware-config", "--format", "toml"]);
     let t = String::from_utf8(o.stdout).unwrap();
-    assert!(t.contains("[controller]") && t.contains("rate_gain = 25.0"), "{t}");
+    assert!(
+        t.contains("[controller]") && t.contains("rate_gain = 25.0"),
+        "{t}"
+    );
 }
 
 /// `tune --write` changes the two gains and the hash and nothing else; a hand edit of a gain
@@ -164,9 +239,15 @@ fn tune_writes_gains_back_and_guards_hand_edits() {
     let before = std::fs::read_to_string(&p).unwrap();
     let v = json(&["tune", "--gripper", g, "--write", "--format", "json"]);
     let after = std::fs::read_to_string(&p).unwrap();
-    let (k, l) = (v["gain"].as_f64().unwrap(), v["rate_gain"].as_f64().unwrap());
-    let changed: Vec<(&str, &str)> =
-        before.lines().zip(after.lines()).filter(|(a, b)| a != b).collect();
+    let (k, l) = (
+        v["gain"].as_f64().unwrap(),
+        v["rate_gain"].as_f64().unwrap(),
+    );
+    let changed: Vec<(&str, &str)> = before
+        .lines()
+        .zip(after.lines())
+        .filter(|(a, b)| a != b)
+        .collect();
     assert_eq!(before.lines().count(), after.lines().count());
     assert_eq!(changed.len(), 3, "{changed:?}");
     assert_eq!(changed[0].1, format!("gain = {k:?}"));
@@ -174,16 +255,31 @@ fn tune_writes_gains_back_and_guards_hand_edits() {
     // The written gains are now every command's default.
     assert_eq!(
         json(&["step", "--gripper", g, "--format", "json"]),
-        json(&["step", "--gain", &k.to_string(), "--rate-gain", &l.to_string(), "--format", "json"])
+        json(&[
+            "step",
+            "--gain",
+            &k.to_string(),
+            "--rate-gain",
+            &l.to_string(),
+            "--format",
+            "json"
+        ])
     );
     // A hand edit is refused, and the file is left as it was.
     edit(&p, &format!("gain = {k:?}"), "gain = 333.0");
     let edited = std::fs::read_to_string(&p).unwrap();
     let (code, err) = fails(&["tune", "--gripper", g, "--write"]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("edited by hand") && err.contains("--force"), "{err}");
+    assert!(
+        err.contains("edited by hand") && err.contains("--force"),
+        "{err}"
+    );
     assert_eq!(std::fs::read_to_string(&p).unwrap(), edited);
     let o = run(&["tune", "--gripper", g, "--write", "--force"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(!std::fs::read_to_string(&p).unwrap().contains("gain = 333.0"));
+    assert!(
+        !std::fs::read_to_string(&p)
+            .unwrap()
+            .contains("gain = 333.0")
+    );
 }

@@ -20,6 +20,10 @@
 //! mode's natural frequency and damping are taken from `[apparatus.pvdf]` and stated as such:
 //! `R(s) = k_r ω² s / (s² + 2ζω s + ω²)`, the form of eq. (4).
 //!
+//! **Standard errors** are the fit's Cramér–Rao bounds: they measure what the noise leaves
+//! uncertain, not a model-structure error — which the fit's residual warning reports (on the
+//! linear parts, noise-free, the bounds are tiny while the fitted 100 rad/s pole sits near 89).
+//!
 //! **Validity**: from 2π/T (T the record's length: slower dynamics are not seen) to the fastest
 //! fitted pole or zero (and at most a third of the record's Nyquist rate): above it the
 //! apparatus's unmodelled fast poles (armature, jaw, gauge, ≥ 5000 rad/s) bend the fit — on the
@@ -244,12 +248,16 @@ pub fn linearize(apparatus: &Apparatus, o: &Options) -> Result<Linearization, Er
         )));
     }
     let rec = |t: &Test, amp: f64| {
-        StepRecord::new(t.time.clone(), t.force.clone(), amp, PRE).map_err(|e| Error::Fit(e.to_string()))
+        StepRecord::new(t.time.clone(), t.force.clone(), amp, PRE)
+            .map_err(|e| Error::Fit(e.to_string()))
     };
     let records = [rec(&up, u)?, rec(&down, -u)?];
-    let report = fit_plant(&records, &PlantFitOptions::default()).map_err(|e| Error::Fit(e.to_string()))?;
+    let report =
+        fit_plant(&records, &PlantFitOptions::default()).map_err(|e| Error::Fit(e.to_string()))?;
     let s = report.summary();
-    let g: TransferFunction = s.transfer_function().map_err(|e| Error::Fit(e.to_string()))?;
+    let g: TransferFunction = s
+        .transfer_function()
+        .map_err(|e| Error::Fit(e.to_string()))?;
     let se = &s.std_errors;
     let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
     let plant_zeros: Vec<[f64; 2]> = s
@@ -353,7 +361,7 @@ impl Linearization {
             rate_sensor: TfText::Expr(self.rate_sensor.clone()),
             standard_errors: Some(se.into_iter().collect()),
             valid_from: Some(self.valid_from),
-            valid_to: Some(self.valid_to),
+            valid_to: (self.valid_to > self.valid_from).then_some(self.valid_to),
             written_hash: None,
         }
     }

@@ -51,13 +51,21 @@ fn default_gripper_gives_back_eq3_and_eq4() {
     let l = linear(&Apparatus::rhino_xr1());
     assert!(l.valid_from < 25.0 && l.valid_to > 80.0, "{l:?}");
     let (mag, phase) = response_error(&l, &piezogrip_thesis::plant());
-    assert!(mag < MAG_TOL && phase < PHASE_TOL_DEG, "|ΔG|/|G| {mag}, Δφ {phase}°: {l:?}");
+    assert!(
+        mag < MAG_TOL && phase < PHASE_TOL_DEG,
+        "|ΔG|/|G| {mag}, Δφ {phase}°: {l:?}"
+    );
     // R(s): eq. (4)'s low-frequency slope 1e6/1.8e9 s, to 1 %.
     let kr = 1e6 / 1.8e9;
-    assert!((l.rate_slope[0] / kr - 1.0).abs() < 0.01, "{:?}", l.rate_slope);
+    assert!(
+        (l.rate_slope[0] / kr - 1.0).abs() < 0.01,
+        "{:?}",
+        l.rate_slope
+    );
     // The ramp slope of G (its gain times zeros over poles) is eq. (3)'s 830·5.2/(15·50·100),
     // to 0.5 %: the low-frequency end is what the long record pins down best.
-    let ramp = |k: f64, z: &[f64], p: &[f64]| k * z.iter().product::<f64>() / p.iter().product::<f64>();
+    let ramp =
+        |k: f64, z: &[f64], p: &[f64]| k * z.iter().product::<f64>() / p.iter().product::<f64>();
     let got = ramp(
         l.plant_gain[0],
         &l.plant_zeros.iter().map(|z| z[0]).collect::<Vec<_>>(),
@@ -79,9 +87,16 @@ fn second_apparatus_with_known_linear_parts() {
     // eq. (3) with 100/(s+100) replaced by 250/(s+250), times 1.5.
     let want = piezogrip_lti::parse("1.5*830*(s+5.2)/(s*(s+250)*(s+50)*(s+15))*2.5").unwrap();
     let (mag, phase) = response_error(&l, &want);
-    assert!(mag < MAG_TOL && phase < PHASE_TOL_DEG, "|ΔG|/|G| {mag}, Δφ {phase}°: {l:?}");
+    assert!(
+        mag < MAG_TOL && phase < PHASE_TOL_DEG,
+        "|ΔG|/|G| {mag}, Δφ {phase}°: {l:?}"
+    );
     let kr = 1e6 / 1.8e9 / 1.5;
-    assert!((l.rate_slope[0] / kr - 1.0).abs() < 0.01, "{:?}", l.rate_slope);
+    assert!(
+        (l.rate_slope[0] / kr - 1.0).abs() < 0.01,
+        "{:?}",
+        l.rate_slope
+    );
 }
 
 /// On the full apparatus at 2.7 N the stiffening contact (`object.stiffening`, 0.6 /N) makes the
@@ -97,23 +112,47 @@ fn full_apparatus_shows_the_nonlinearity() {
     assert!(ramp > 2.62 * eq3, "{ramp} vs eq. (3)'s {eq3}");
     assert!(l.amplitude > 3.0, "{}", l.amplitude);
     let lin = linear(&Apparatus::rhino_xr1());
-    assert!(l.nrmse[0] > 10.0 * lin.nrmse[0], "{:?} vs {:?}", l.nrmse, lin.nrmse);
+    assert!(
+        l.nrmse[0] > 10.0 * lin.nrmse[0],
+        "{:?} vs {:?}",
+        l.nrmse,
+        lin.nrmse
+    );
 }
 
 #[test]
 fn bad_options_are_refused() {
     let a = Apparatus::rhino_xr1();
     for o in [
-        Options { force: -1.0, ..Options::default() },
-        Options { force: 30.0, ..Options::default() },
-        Options { duration: 0.0, ..Options::default() },
-        Options { amplitude: Some(f64::NAN), ..Options::default() },
+        Options {
+            force: -1.0,
+            ..Options::default()
+        },
+        Options {
+            force: 30.0,
+            ..Options::default()
+        },
+        Options {
+            duration: 0.0,
+            ..Options::default()
+        },
+        Options {
+            amplitude: Some(f64::NAN),
+            ..Options::default()
+        },
     ] {
         assert!(linearize(&a, &o).is_err(), "{o:?}");
     }
     // A step inside the continuous amplifier's dead zone (brush film 1.9 V, §3.1's 2 V) does not
     // move the force: said so, not fitted.
     let a = a.with_power_stage(piezogrip_plant::PowerStageKind::Linear);
-    let e = linearize(&a, &Options { amplitude: Some(0.5), ..Options::default() }).unwrap_err();
+    let e = linearize(
+        &a,
+        &Options {
+            amplitude: Some(0.5),
+            ..Options::default()
+        },
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("dead zone"), "{e}");
 }

@@ -33,13 +33,23 @@ pub enum PartsFlag {
 #[derive(Debug, Args)]
 pub struct LinearizeArgs {
     /// Operating force (N).
-    #[arg(long, value_name = "N", default_value_t = 2.7, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 2.7,
+        allow_hyphen_values = true
+    )]
     pub at: f64,
     /// Drive step amplitude (V). Default: 1.5× the drive's dead zone (brush + switch drop).
     #[arg(long, value_name = "V", allow_hyphen_values = true)]
     pub amplitude: Option<f64>,
     /// Longest record after each step (s).
-    #[arg(long, value_name = "S", default_value_t = 0.3, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 0.3,
+        allow_hyphen_values = true
+    )]
     pub duration: f64,
     /// The full apparatus or its linear parts.
     #[arg(long, value_enum, default_value_t = PartsFlag::Full)]
@@ -89,14 +99,8 @@ pub struct WriteArgs {
     /// Write the result into this gripper file (atomically, keeping every other byte); without a
     /// value, into the --gripper file. Refuses a section edited by hand since the last write
     /// unless --force.
-    #[arg(
-        id = "write",
-        long = "write",
-        value_name = "GRIPPER.toml",
-        num_args = 0..=1,
-        default_missing_value = ""
-    )]
-    pub path: Option<PathBuf>,
+    #[arg(id = "write", long = "write", value_name = "GRIPPER.toml")]
+    pub path: Option<Option<PathBuf>>,
     /// The --gripper file, set before the command runs.
     #[arg(skip)]
     pub gripper: Option<PathBuf>,
@@ -107,13 +111,13 @@ impl WriteArgs {
     pub fn target(&self) -> Result<Option<PathBuf>> {
         match &self.path {
             None => Ok(None),
-            Some(p) if p.as_os_str().is_empty() => match &self.gripper {
+            Some(None) => match &self.gripper {
                 Some(g) => Ok(Some(g.clone())),
                 None => Err(usage_msg(
                     "--write without a file needs --gripper FILE (or give --write FILE)",
                 )),
             },
-            Some(p) => Ok(Some(p.clone())),
+            Some(Some(p)) => Ok(Some(p.clone())),
         }
     }
 }
@@ -283,23 +287,27 @@ pub fn linearize(a: LinearizeArgs) -> Result<()> {
         piezogrip_gripper::linearize::Error::InvalidOption { .. } => {
             crate::error::CliError::Usage(anyhow::Error::new(e))
         }
-        other => crate::error::CliError::Failure(
-            anyhow::Error::new(other).context("linearize"),
-        ),
+        other => crate::error::CliError::Failure(anyhow::Error::new(other).context("linearize")),
     })?;
     let n = sig;
     let text = match a.output.format {
         Format::Json => json(&l)?,
         Format::Csv => {
             let mut s = String::from("parameter,value,std_error,unit\n");
-            s.push_str(&format!("plant_gain,{},{},V/V·s^-3\n", l.plant_gain[0], l.plant_gain[1]));
+            s.push_str(&format!(
+                "plant_gain,{},{},V/V·s^-3\n",
+                l.plant_gain[0], l.plant_gain[1]
+            ));
             for (i, z) in l.plant_zeros.iter().enumerate() {
                 s.push_str(&format!("plant_zero_{},{},{},rad/s\n", i + 1, z[0], z[1]));
             }
             for (i, p) in l.plant_poles.iter().enumerate() {
                 s.push_str(&format!("plant_pole_{},{},{},rad/s\n", i + 1, p[0], p[1]));
             }
-            s.push_str(&format!("rate_slope,{},{},s\n", l.rate_slope[0], l.rate_slope[1]));
+            s.push_str(&format!(
+                "rate_slope,{},{},s\n",
+                l.rate_slope[0], l.rate_slope[1]
+            ));
             s
         }
         Format::Text => {

@@ -191,7 +191,16 @@ fn model_section(
         .iter()
         .map(|r| r.fit_end_time - r.trigger_time)
         .fold(0.0f64, f64::max);
-    let fastest = s.model.a.iter().chain(&s.model.b).copied().fold(0.0f64, f64::max);
+    let fastest = s
+        .model
+        .a
+        .iter()
+        .chain(&s.model.b)
+        .copied()
+        .fold(0.0f64, f64::max);
+    let band = (longest > 0.0)
+        .then(|| (std::f64::consts::TAU / longest, fastest))
+        .filter(|(from, to)| to > from);
     Ok(piezogrip_gripper::ModelSection {
         source: format!(
             "identified from {} ({} fit, {} zero(s), {} pole(s); NRMSE {:.2} %)",
@@ -204,8 +213,10 @@ fn model_section(
         plant: piezogrip_gripper::model::expr(&g),
         rate_sensor,
         standard_errors: Some(errors.into_iter().collect()),
-        valid_from: (longest > 0.0).then(|| std::f64::consts::TAU / longest),
-        valid_to: (fastest > 0.0).then_some(fastest),
+        // No band when the fit's fastest pole is below what the record's length resolves (the
+        // model then claims nothing over any range).
+        valid_from: band.map(|b| b.0),
+        valid_to: band.map(|b| b.1),
         written_hash: None,
     })
 }
