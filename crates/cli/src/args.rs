@@ -563,14 +563,17 @@ pub struct OutputArgs {
 /// The `--loop` flag, shared by every command that closes the loop.
 #[derive(Debug, Args, Clone, Copy)]
 pub struct LoopArgs {
-    /// Loop architecture: fig1 (u = K·(r − F − ℓ·Ḟ)) or fig23 (u = K·(r − F) − ℓ·Ḟ).
+    /// Loop architecture: fig1 (u = K·(r − F − ℓ·Ḟ)) or fig23 (u = K·(r − F) − ℓ·Ḟ). Default: the
+    /// gripper's [controller] law (fig1 on the Rhino XR-1).
     #[arg(
         long = "loop",
         value_name = "fig1|fig23",
-        default_value = "fig1",
         value_parser = loop_kind_parser()
     )]
-    pub kind: LoopKind,
+    pub flag: Option<LoopKind>,
+    /// The gripper file's [controller] law, set from --gripper before the command runs.
+    #[arg(skip)]
+    pub default_kind: Option<LoopKind>,
     /// The gripper file's [controller] gains (K, ℓ), V/V, set from --gripper before the command
     /// runs: the default gains of every command that closes the loop.
     #[arg(skip)]
@@ -590,9 +593,14 @@ fn loop_kind_parser() -> impl clap::builder::TypedValueParser<Value = LoopKind> 
 }
 
 impl LoopArgs {
+    /// The loop: --loop, else the gripper's [controller] law, else Figure 1.
+    pub fn kind(self) -> LoopKind {
+        self.flag.or(self.default_kind).unwrap_or(LoopKind::Fig1)
+    }
+
     /// `fig1` or `fig23`.
     pub fn name(self) -> &'static str {
-        self.kind.name()
+        self.kind().name()
     }
 
     /// The gains (K, ℓ), V/V: each flag given, else the gripper's [controller] value (the
@@ -608,7 +616,7 @@ impl LoopArgs {
 
 impl From<LoopArgs> for LoopKind {
     fn from(l: LoopArgs) -> Self {
-        l.kind
+        l.kind()
     }
 }
 

@@ -190,12 +190,24 @@ pub fn set_model(text: &str, model: &ModelSection, force: bool) -> Result<String
     Ok(out)
 }
 
-/// `text` with `[controller]`'s gains K and ℓ (V/V) replaced, everything else kept; refused
-/// when those were edited by hand, unless `force`.
-pub fn set_gains(text: &str, gain: f64, rate_gain: f64, force: bool) -> Result<String> {
+/// `text` with `[controller]`'s law and gains K and ℓ (V/V) replaced (the gains belong to the
+/// law they were tuned for), everything else kept; refused when those were edited by hand,
+/// unless `force`.
+pub fn set_gains(
+    text: &str,
+    law: crate::controller::LawName,
+    gain: f64,
+    rate_gain: f64,
+    force: bool,
+) -> Result<String> {
     check_not_hand_edited(text, "controller", force)?;
     let mut doc = parse_mut(text)?;
     let t = section_mut(&mut doc, "controller");
+    let law = match law {
+        crate::controller::LawName::Fig1 => "fig1",
+        crate::controller::LawName::Fig23 => "fig23",
+    };
+    set(t, "law", Value::from(law));
     set(t, "gain", Value::from(gain));
     set(t, "rate_gain", Value::from(rate_gain));
     let out = stamp_section(&doc.to_string(), "controller")?;
@@ -206,6 +218,7 @@ pub fn set_gains(text: &str, gain: f64, rate_gain: f64, force: bool) -> Result<S
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::controller::LawName::Fig1;
     use crate::{Gripper, TEMPLATE};
 
     /// Lines of `a` and `b` that differ (by position; both have the same line count here).
@@ -216,7 +229,7 @@ mod tests {
     #[test]
     fn set_gains_changes_only_the_gains() {
         let init = stamp(TEMPLATE).unwrap();
-        let out = set_gains(&init, 412.5, 31.25, false).unwrap();
+        let out = set_gains(&init, Fig1, 412.5, 31.25, false).unwrap();
         let g = Gripper::parse(&out).unwrap();
         assert_eq!(g.gains(), (412.5, 31.25));
         // Same line count (the hash existed), and only the three lines differ.
@@ -241,7 +254,7 @@ mod tests {
         };
         assert_eq!(keep(&out), keep(&init));
         // A second write over the first is accepted (the hash matches).
-        set_gains(&out, 400.0, 30.0, false).unwrap();
+        set_gains(&out, Fig1, 400.0, 30.0, false).unwrap();
     }
 
     #[test]
@@ -249,20 +262,20 @@ mod tests {
         let init = stamp(TEMPLATE).unwrap();
         // A comment edit is not a value edit.
         let commented = init.replace("# Feedforward gain K", "# My note. Feedforward gain K");
-        set_gains(&commented, 350.0, 20.0, false).unwrap();
+        set_gains(&commented, Fig1, 350.0, 20.0, false).unwrap();
         let edited = init.replace("gain = 300.0", "gain = 310.0");
-        let e = set_gains(&edited, 350.0, 20.0, false).unwrap_err();
+        let e = set_gains(&edited, Fig1, 350.0, 20.0, false).unwrap_err();
         assert!(matches!(&e, Error::HandEdited { section, .. } if section == "controller"));
         assert!(e.to_string().contains("--force"), "{e}");
-        set_gains(&edited, 350.0, 20.0, true).unwrap();
+        set_gains(&edited, Fig1, 350.0, 20.0, true).unwrap();
         // A file never written by a command (no hash) is hand-written.
         assert!(matches!(
-            set_gains(TEMPLATE, 350.0, 20.0, false),
+            set_gains(TEMPLATE, Fig1, 350.0, 20.0, false),
             Err(Error::HandEdited { .. })
         ));
         // Editing a value the controller hash does not cover (the sample rate) is not refused.
         let other = init.replace("sample_rate = 1000.0", "sample_rate = 2000.0");
-        set_gains(&other, 350.0, 20.0, false).unwrap();
+        set_gains(&other, Fig1, 350.0, 20.0, false).unwrap();
         // [model]: the whole section is covered.
         let edited = init.replace(
             "source = \"thesis eq. (3) and eq. (4)\"",

@@ -154,47 +154,60 @@ pub fn load(path: Option<&Path>) -> Result<Loaded> {
 /// Puts the gripper's defaults into the command's shared flag groups: G(s) and R(s) into
 /// `ModelArgs`, (K, ℓ) into `LoopArgs`, the rig into `ApparatusFileArgs`, the file into
 /// `WriteArgs`. Flags the user gave still win (each group resolves flag → gripper → thesis).
-pub fn apply(command: &mut Command, l: &Loaded) {
+/// A command that cannot use a gripper file refuses one rather than ignore it.
+pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
     let g = &l.gripper;
     let models = Some((g.model.plant.clone(), g.model.rate_sensor.clone()));
     let gains = Some(g.gains());
+    let law = Some(match g.controller.law {
+        piezogrip_gripper::controller::LawName::Fig1 => piezogrip_thesis::LoopKind::Fig1,
+        piezogrip_gripper::controller::LawName::Fig23 => piezogrip_thesis::LoopKind::Fig23,
+    });
     let rig = Some(Box::new(g.apparatus.clone()));
     match command {
         Command::Reproduce(a) => a.models.gripper = models,
         Command::Step(a) => {
             a.system.models.gripper = models;
             a.system.loop_kind.default_gains = gains;
+            a.system.loop_kind.default_kind = law;
         }
         Command::Margins(a) => {
             a.system.models.gripper = models;
             a.system.loop_kind.default_gains = gains;
+            a.system.loop_kind.default_kind = law;
         }
         Command::Rlocus(a) => {
             a.models.gripper = models;
             a.loop_kind.default_gains = gains;
+            a.loop_kind.default_kind = law;
         }
         Command::Tune(a) => {
             a.models.gripper = models;
             a.loop_kind.default_gains = gains;
+            a.loop_kind.default_kind = law;
             a.rig.apparatus.gripper = rig;
             a.write.gripper = l.path.clone();
         }
         Command::Sweep(a) => {
             a.models.gripper = models;
             a.loop_kind.default_gains = gains;
+            a.loop_kind.default_kind = law;
             a.rig.apparatus.gripper = rig;
         }
         Command::Simulate(a) => {
             a.loop_kind.default_gains = gains;
+            a.loop_kind.default_kind = law;
             a.apparatus.gripper = rig;
         }
         Command::Experiments(a) => a.apparatus.gripper = rig,
         Command::Digital(a) => {
             a.loop_kind.default_gains = gains;
+            a.loop_kind.default_kind = law;
             a.apparatus.gripper = rig;
         }
         Command::Pil(a) => {
             a.loop_kind.default_gains = gains;
+            a.loop_kind.default_kind = law;
             a.apparatus.gripper = rig;
         }
         Command::Identify(IdentifyCommand::Plant(a)) => a.write.gripper = l.path.clone(),
@@ -204,12 +217,24 @@ pub fn apply(command: &mut Command, l: &Loaded) {
         }
         Command::Figures(a) => a.models.gripper = models,
         Command::Report(a) => a.models.gripper = models,
+        Command::Init(_) | Command::FirmwareConfig(_) => {}
         Command::Identify(IdentifyCommand::RateSensor(_))
         | Command::Apparatus(_)
-        | Command::Init(_)
-        | Command::FirmwareConfig(_)
-        | Command::Dashboard(_) => {}
+        | Command::Dashboard(_) => {
+            if l.path.is_some() {
+                let name = match command {
+                    Command::Dashboard(_) => "dashboard",
+                    Command::Apparatus(_) => "apparatus",
+                    _ => "identify rate-sensor",
+                };
+                return Err(usage_msg(format!(
+                    "--gripper: `{name}` does not read a gripper file yet (it works on the \
+                     thesis's models or its own flags); drop --gripper"
+                )));
+            }
+        }
     }
+    Ok(())
 }
 
 /// `init`: the template, stamped with the sections' hashes.

@@ -17,7 +17,7 @@ pub fn run(cli: Cli) -> Result<()> {
     crate::args::preflight(&cli.command)?;
     let loaded = gripper::load(cli.gripper.as_deref())?;
     let mut command = cli.command;
-    gripper::apply(&mut command, &loaded);
+    gripper::apply(&mut command, &loaded)?;
     match command {
         Command::Reproduce(a) => reproduce::run(a),
         Command::Step(a) => analysis::step(a),

@@ -83,7 +83,7 @@ fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
         seed: a.seed,
         ..Default::default()
     };
-    opts.controller.law = match a.loop_kind.kind {
+    opts.controller.law = match a.loop_kind.kind() {
         piezogrip_thesis::LoopKind::Fig1 => piezogrip_firmware::Law::Fig1,
         piezogrip_thesis::LoopKind::Fig23 => piezogrip_firmware::Law::Fig23,
     };
