@@ -151,6 +151,30 @@ fn gripper_file_sets_every_commands_defaults() {
     assert_eq!(s["summary"], f["summary"]);
 }
 
+/// The law is [controller]'s too; a command that cannot read a gripper file refuses one.
+#[test]
+fn law_comes_from_the_file_and_unused_files_are_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let p = init(d.path());
+    let g = p.to_str().unwrap();
+    edit(&p, "law = \"fig1\"", "law = \"fig23\"");
+    assert_eq!(
+        json(&["step", "--gripper", g, "--format", "json"]),
+        json(&["step", "--loop", "fig23", "--format", "json"])
+    );
+    assert_ne!(
+        json(&["step", "--gripper", g, "--format", "json"]),
+        json(&["step", "--format", "json"])
+    );
+    assert_eq!(
+        json(&["step", "--gripper", g, "--loop", "fig1", "--format", "json"]),
+        json(&["step", "--format", "json"])
+    );
+    let (code, err) = fails(&["dashboard", "--gripper", g]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("dashboard"), "{err}");
+}
+
 /// Each bad file: exit 2, the file, field, line and column in the message, and no output file.
 #[test]
 fn bad_gripper_files_are_usage_errors_and_write_nothing() {

@@ -233,6 +233,10 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
                 )));
             }
         }
+        // Commands added beside these (in other branches) read the shared groups' defaults
+        // once they are listed here; until then they run on the thesis's.
+        #[allow(unreachable_patterns)]
+        _ => {}
     }
     Ok(())
 }
