@@ -220,22 +220,22 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
         Command::Init(_) | Command::FirmwareConfig(_) => {}
         Command::Identify(IdentifyCommand::RateSensor(_))
         | Command::Apparatus(_)
-        | Command::Dashboard(_) => {
-            if l.path.is_some() {
-                let name = match command {
-                    Command::Dashboard(_) => "dashboard",
-                    Command::Apparatus(_) => "apparatus",
-                    _ => "identify rate-sensor",
-                };
-                return Err(usage_msg(format!(
-                    "--gripper: `{name}` does not read a gripper file yet (it works on the \
-                     thesis's models or its own flags); drop --gripper"
-                )));
-            }
+        | Command::Dashboard(_)
+            if l.path.is_some() =>
+        {
+            let name = match command {
+                Command::Dashboard(_) => "dashboard",
+                Command::Apparatus(_) => "apparatus",
+                _ => "identify rate-sensor",
+            };
+            return Err(usage_msg(format!(
+                "--gripper: `{name}` does not read a gripper file yet (it works on the thesis's \
+                 models or its own flags); drop --gripper"
+            )));
         }
-        // Commands added beside these (in other branches) read the shared groups' defaults
-        // once they are listed here; until then they run on the thesis's.
-        #[allow(unreachable_patterns)]
+        // Those three without a file; and commands added beside these (in other branches),
+        // which read the shared groups' defaults once they are listed here and until then run
+        // on the thesis's.
         _ => {}
     }
     Ok(())
