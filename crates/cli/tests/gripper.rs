@@ -173,6 +173,21 @@ fn law_comes_from_the_file_and_unused_files_are_refused() {
     let (code, err) = fails(&["dashboard", "--gripper", g]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("dashboard"), "{err}");
+    // A connected gripper carries its own configuration: the file is refused, not ignored
+    // (refused before any connection is tried).
+    let (code, err) = fails(&[
+        "device",
+        "--gripper",
+        g,
+        "--connect",
+        "tcp:127.0.0.1:1",
+        "status",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("device accuracy") && err.contains("virtual"),
+        "{err}"
+    );
 }
 
 /// Each bad file: exit 2, the file, field, line and column in the message, and no output file.

@@ -40,3 +40,24 @@ fn robust_tuning_reports_its_progress_and_its_answer() {
     );
     assert!(lines.last().unwrap().0 > 0, "{lines:?}");
 }
+
+#[test]
+fn experiments_report_their_progress_and_their_table() {
+    let out = Command::new(env!("CARGO_BIN_EXE_piezogrip"))
+        .args(["experiments", "--format", "json"])
+        .env("PIEZOGRIP_PROGRESS_EVERY", "0.05")
+        .output()
+        .expect("the binary runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
+    assert!(v.as_array().is_some_and(|a| a.len() > 10), "{v}");
+    let lines = progress_lines(&stderr, "experiments");
+    assert!(!lines.is_empty(), "no progress lines in: {stderr}");
+    // Six groups of experiments, counted as they finish.
+    assert!(lines.windows(2).all(|w| w[0].0 <= w[1].0), "{lines:?}");
+    assert!(
+        lines.iter().all(|&(n, total)| total == 6 && n <= 6),
+        "{lines:?}"
+    );
+}

@@ -195,14 +195,40 @@ fn bounded(
 
 /// Runs every experiment and returns the table.
 pub fn experiments(apparatus: &Apparatus) -> Result<Vec<Claim>> {
+    experiments_with_progress(apparatus, &|_| {})
+}
+
+/// The groups of [`experiments`], in the order they run (what `progress` is told).
+pub const EXPERIMENT_GROUPS: [&str; 6] = [
+    "§3.1 dead zone",
+    "§3.1 open-loop steps",
+    "§4.1 closed-loop steps",
+    "§4.2 Test 1",
+    "§4.2 Test 2",
+    "§4.2 impact",
+];
+
+/// [`experiments`], calling `progress` with the name of each group of
+/// [`EXPERIMENT_GROUPS`] as it finishes.
+pub fn experiments_with_progress(
+    apparatus: &Apparatus,
+    progress: &dyn Fn(&str),
+) -> Result<Vec<Claim>> {
     let rig = Rig::new(apparatus);
+    let [dc, open, closed_name, t1, t2, impact] = EXPERIMENT_GROUPS;
     let mut rows = dc_claims(&rig)?;
+    progress(dc);
     rows.extend(open_loop_claims(&rig)?);
+    progress(open);
     let (closed, p1, pd1) = closed_loop_claims(&rig)?;
     rows.extend(closed);
+    progress(closed_name);
     rows.extend(test1_claims(&p1, &pd1)?);
+    progress(t1);
     rows.extend(test2_claims(&rig)?);
+    progress(t2);
     rows.extend(impact_claims(&rig)?);
+    progress(impact);
     Ok(rows)
 }
 

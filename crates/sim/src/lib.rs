@@ -34,7 +34,7 @@ pub mod trace;
 pub use controller::{AnalogPd, Control, Controller, Firmware, OpenLoop};
 pub use engine::{Run, RunSpec, simulate};
 pub use error::{Error, Result};
-pub use experiments::experiments;
+pub use experiments::{EXPERIMENT_GROUPS, experiments, experiments_with_progress};
 pub use scenarios::{
     ControllerChoice, DcCurve, DcPoint, Outcome, Scenario, ScenarioOptions, run_scenario,
 };

@@ -1,7 +1,7 @@
 //! The gripper file on the command line: `--gripper FILE` (every command's defaults), `init`,
 //! `linearize`, `firmware-config`, and `--write` (results written back into the file).
 
-use crate::args::{Command, IdentifyCommand, OutputArgs, finite};
+use crate::args::{Command, DeviceArgs, DeviceCommand, IdentifyCommand, OutputArgs, finite};
 use crate::error::{Result, failure, usage, usage_msg};
 use crate::output::{Format, Sink, json, write_atomic};
 use clap::{Args, ValueEnum};
@@ -217,6 +217,18 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
         }
         Command::Figures(a) => a.models.gripper = models,
         Command::Report(a) => a.models.gripper = models,
+        Command::Virtual(a) => a.apparatus.gripper = rig,
+        Command::Device(DeviceArgs {
+            command: DeviceCommand::Accuracy(a),
+            ..
+        }) => a.apparatus.gripper = rig,
+        Command::Device(_) if l.path.is_some() => {
+            return Err(usage_msg(
+                "--gripper: this `device` command talks to a connected gripper, which carries \
+                 its own configuration; the file is read by `device accuracy` and `virtual`"
+                    .to_string(),
+            ));
+        }
         Command::Init(_) | Command::FirmwareConfig(_) => {}
         Command::Identify(IdentifyCommand::RateSensor(_))
         | Command::Apparatus(_)
@@ -233,10 +245,11 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
                  models or its own flags); drop --gripper"
             )));
         }
-        // Those three without a file; and commands added beside these (in other branches),
-        // which read the shared groups' defaults once they are listed here and until then run
-        // on the thesis's.
-        _ => {}
+        // Those without a file.
+        Command::Identify(IdentifyCommand::RateSensor(_))
+        | Command::Apparatus(_)
+        | Command::Dashboard(_)
+        | Command::Device(_) => {}
     }
     Ok(())
 }

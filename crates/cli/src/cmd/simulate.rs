@@ -10,9 +10,7 @@ use crate::output::{Format, Sink, json};
 use piezogrip_plant::reference::THESIS_STEP;
 use piezogrip_plant::{Apparatus, PowerStageKind, Reference};
 use piezogrip_plot::{LinePlot, Panel, RefLine, Trace as PlotTrace};
-use piezogrip_sim::{
-    ControllerChoice, ScenarioOptions, experiments as run_experiments, run_scenario,
-};
+use piezogrip_sim::{ControllerChoice, ScenarioOptions, run_scenario};
 use std::path::Path;
 
 /// Loads an apparatus file, or the default.
@@ -596,7 +594,15 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
 
 pub fn experiments(a: ExperimentsArgs) -> Result<()> {
     let apparatus = a.apparatus.load()?;
-    let claims = run_experiments(&apparatus).map_err(sim_error)?;
+    let groups = piezogrip_sim::EXPERIMENT_GROUPS;
+    let pb = crate::cmd::show::progress(groups.len() as u64, "experiments");
+    let claims = piezogrip_sim::experiments_with_progress(&apparatus, &|done| {
+        pb.set_message(format!("experiments ({done} done)"));
+        pb.inc(1);
+    })
+    .map_err(sim_error);
+    pb.finish_and_clear();
+    let claims = claims?;
     let text = match a.output.format {
         Format::Json => json(&claims)?,
         Format::Csv => csv_claims(&claims),
