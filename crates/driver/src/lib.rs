@@ -253,18 +253,9 @@ pub struct GraspResult {
     pub phase: Option<GraspPhase>,
 }
 
+/// Whether the status's phase is a goal in progress ([`GraspPhase::is_active`]; no phase: no).
 fn active(p: Option<GraspPhase>) -> bool {
-    matches!(
-        p,
-        Some(
-            GraspPhase::Approach
-                | GraspPhase::Contact
-                | GraspPhase::ForceControl
-                | GraspPhase::Release
-                | GraspPhase::Lift
-                | GraspPhase::Place
-        )
-    )
+    p.is_some_and(GraspPhase::is_active)
 }
 
 /// Force rate in N/s from the film's rate signal (V at the adder): the signal is

@@ -263,6 +263,23 @@ pub enum GraspPhase {
     Place,
 }
 
+impl GraspPhase {
+    /// Whether a goal is in progress: the jaws are moving or the force is being brought to the
+    /// target (Approach, Contact, ForceControl, Release, Lift, Place). Open, Hold, Stopped and
+    /// Faulted are at rest.
+    pub fn is_active(self) -> bool {
+        matches!(
+            self,
+            Self::Approach
+                | Self::Contact
+                | Self::ForceControl
+                | Self::Release
+                | Self::Lift
+                | Self::Place
+        )
+    }
+}
+
 impl From<GraspState> for GraspPhase {
     fn from(s: GraspState) -> Self {
         match s {

@@ -593,18 +593,9 @@ struct DeviceLoop {
     samples: u64,
 }
 
+/// Whether the status's phase is a goal in progress ([`GraspPhase::is_active`]; no phase: no).
 fn active(p: Option<GraspPhase>) -> bool {
-    matches!(
-        p,
-        Some(
-            GraspPhase::Approach
-                | GraspPhase::Contact
-                | GraspPhase::ForceControl
-                | GraspPhase::Release
-                | GraspPhase::Lift
-                | GraspPhase::Place
-        )
-    )
+    p.is_some_and(GraspPhase::is_active)
 }
 
 /// The pieces of a status whose change is pushed to every client.
