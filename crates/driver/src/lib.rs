@@ -193,13 +193,16 @@ struct State {
 }
 
 struct Inner {
-    writer: Mutex<Box<dyn Transport>>,
+    /// `None` once the [`Gripper`] is dropped: the connection closes then, even while a
+    /// [`GraspHandle`] still holds the rest of this state.
+    writer: Mutex<Option<Box<dyn Transport>>>,
     request: Mutex<()>,
     state: Mutex<State>,
     changed: Condvar,
     stop: AtomicBool,
     bad_frames: AtomicU64,
     telemetry_frames: AtomicU64,
+    sent_frames: AtomicU64,
     options: Options,
 }
 
@@ -328,13 +331,14 @@ impl Gripper {
         options: Options,
     ) -> Result<Self> {
         let inner = Arc::new(Inner {
-            writer: Mutex::new(writer),
+            writer: Mutex::new(Some(writer)),
             request: Mutex::new(()),
             state: Mutex::new(State::default()),
             changed: Condvar::new(),
             stop: AtomicBool::new(false),
             bad_frames: AtomicU64::new(0),
             telemetry_frames: AtomicU64::new(0),
+            sent_frames: AtomicU64::new(0),
             options: options.clone(),
         });
         let mut threads = Vec::new();
@@ -372,6 +376,11 @@ impl Gripper {
     /// Telemetry frames received so far.
     pub fn telemetry_frames(&self) -> u64 {
         self.inner.telemetry_frames.load(Ordering::Relaxed)
+    }
+
+    /// Frames written to the device so far (requests and heartbeats).
+    pub fn sent_frames(&self) -> u64 {
+        self.inner.sent_frames.load(Ordering::Relaxed)
     }
 
     /// Sends `cmd` and waits for its one answer.
@@ -560,6 +569,9 @@ impl Drop for Gripper {
         for t in self.threads.drain(..) {
             let _ = t.join();
         }
+        // The reader's handle went with its thread; this was the last one: the device sees the
+        // connection close now, not when the last GraspHandle goes.
+        lock(&self.inner.writer).take();
     }
 }
 
@@ -570,8 +582,14 @@ fn send(inner: &Inner, cmd: &Command) -> Result<()> {
     let mut buf = [0u8; MAX_ENCODED];
     let n = encode(cmd, &mut buf).map_err(Error::Device)?;
     let mut w = lock(&inner.writer);
+    let Some(w) = w.as_mut() else {
+        return Err(Error::Closed("the driver was dropped".to_string()));
+    };
     w.write_all(&buf[..n])
         .and_then(|()| w.flush())
+        .inspect(|()| {
+            inner.sent_frames.fetch_add(1, Ordering::Relaxed);
+        })
         .map_err(|e| {
             if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) {
                 Error::Timeout {

@@ -247,6 +247,10 @@ pub struct PlantView {
     pub contact_time: Option<f64>,
     /// Largest contact force since the present grasp was accepted, N.
     pub peak_force: f64,
+    /// Simulated time at which the commanded duty last went from running to 0 (a stop, a
+    /// cancel, a lost link), s. Latencies measured on it are the device's own, free of the
+    /// host's scheduling of the thread that reads this view.
+    pub motor_stopped_at: Option<f64>,
 }
 
 /// A running virtual gripper. Dropping it stops it.
@@ -374,6 +378,8 @@ impl Server {
                     last_status: None,
                     contact_time: None,
                     peak_force: 0.0,
+                    motor_stopped_at: None,
+                    last_command_duty: 0.0,
                     stats,
                     view,
                     o,
@@ -587,6 +593,10 @@ struct DeviceLoop {
     last_status: Option<DeviceStatus>,
     contact_time: Option<f64>,
     peak_force: f64,
+    /// See [`PlantView::motor_stopped_at`].
+    motor_stopped_at: Option<f64>,
+    /// The commanded duty of the previous sample, [0, 1].
+    last_command_duty: f64,
     stats: Arc<Stats>,
     view: Arc<Mutex<PlantView>>,
     o: ServerOptions,
@@ -818,6 +828,10 @@ impl DeviceLoop {
             // Unconfigured (a client's bad Configure): motor off.
             _ => firmware_drive(0.0, Direction::Open, self.full_scale),
         };
+        if command_duty == 0.0 && self.last_command_duty > 0.0 {
+            self.motor_stopped_at = Some(r.time);
+        }
+        self.last_command_duty = command_duty;
         let mut duty = 0.0;
         for _ in 0..self.every {
             let rd = self.plant.step_ref(control);
@@ -870,6 +884,7 @@ impl DeviceLoop {
             command_duty,
             contact_time: self.contact_time,
             peak_force: self.peak_force,
+            motor_stopped_at: self.motor_stopped_at,
         };
         Ok(())
     }

@@ -39,6 +39,9 @@ fn client(s: &Server) -> Gripper {
 }
 
 /// Waits (bounded) until `f` holds.
+/// Waits (bounded) until `f` holds. The bound is a liveness guard, generous because the test
+/// thread shares two cores with the rest of the suite; latencies are asserted on the plant's
+/// clock ([`piezogrip_virtual::PlantView::motor_stopped_at`]), not on this loop's polling.
 fn until(what: &str, limit: Duration, mut f: impl FnMut() -> bool) {
     let start = Instant::now();
     while !f() {
@@ -89,16 +92,32 @@ fn cancel_stops_the_motor_where_it_is() {
     until("approach", Duration::from_secs(5), || {
         s.plant().command_duty > 0.0
     });
+    let at_cancel = s.plant().gap;
     let r = h.cancel(&g).unwrap();
     assert!(r.canceled && !r.reached_goal);
-    until("motor off", Duration::from_secs(1), || {
+    until("motor off", Duration::from_secs(10), || {
         s.plant().command_duty == 0.0
     });
-    let gap = s.plant().gap;
-    std::thread::sleep(Duration::from_millis(100));
-    assert_eq!(s.plant().command_duty, 0.0);
-    // Stopped, not open: the self-locking gear holds the jaws (within 0.1 mm of coasting).
-    assert!((s.plant().gap - gap).abs() < 1e-4);
+    let stopped = s.plant().motor_stopped_at.expect("the motor stopped");
+    // On the plant's clock: the rotor coasts down (a few mechanical time constants, tens of
+    // ms), then the self-locking gear holds the jaws: they neither open nor creep.
+    let at = |t: f64| {
+        until("plant time", Duration::from_secs(10), || {
+            s.plant().time >= t
+        });
+        s.plant()
+    };
+    let settled = at(stopped + 0.3);
+    assert_eq!(settled.command_duty, 0.0);
+    let later = at(settled.time + 0.1);
+    assert_eq!(later.command_duty, 0.0);
+    assert!(
+        (later.gap - settled.gap).abs() < 1e-5,
+        "{settled:?} → {later:?}"
+    );
+    // Stopped where it was, not opened: the coast closed the gap by less than 1 mm.
+    let coast = at_cancel - later.gap;
+    assert!((0.0..1e-3).contains(&coast), "coasted {coast} m");
     let st = g.status().unwrap();
     assert_eq!(st.phase, Some(GraspPhase::Stopped));
     assert_eq!(st.fault, None);
@@ -109,6 +128,12 @@ fn ten_thousand_corrupted_frames_change_only_the_error_counter() {
     let s = server(Pace::Realtime);
     let g = client(&s);
     let before = g.status().unwrap();
+    // A status request can be answered by a status already on its way, so the server may not
+    // have read all of `g`'s frames yet: wait until it has (frames are conserved: every frame
+    // the driver wrote is read once).
+    until("the client's frames read", Duration::from_secs(10), || {
+        s.stats().frames == g.sent_frames()
+    });
     let stats0 = s.stats();
     let mut raw = TcpStream::connect(s.local_addr()).unwrap();
     let mut sink = raw.try_clone().unwrap();
@@ -167,6 +192,7 @@ fn ten_thousand_corrupted_frames_change_only_the_error_counter() {
     let stats = s.stats();
     assert_eq!(stats.bad_frames - stats0.bad_frames, 10_000);
     assert_eq!(stats.frames, stats0.frames);
+    assert_eq!(stats.frames, g.sent_frames());
     assert_eq!(stats.refused, stats0.refused);
     let after = g.status().unwrap();
     assert_eq!(after.phase, before.phase);
@@ -180,19 +206,40 @@ fn ten_thousand_corrupted_frames_change_only_the_error_counter() {
 
 #[test]
 fn a_client_dropped_mid_grasp_leaves_the_motor_stopped_and_the_server_serving() {
-    let s = server(Pace::Realtime);
+    // A silence timeout far beyond the bound: only the closed connection can stop the motor in
+    // time (the silence path has its own test below).
+    let s = Server::start(
+        "127.0.0.1:0".parse().unwrap(),
+        ServerOptions {
+            pace: Pace::Realtime,
+            client_timeout: Duration::from_secs(10),
+            ..ServerOptions::default()
+        },
+    )
+    .unwrap();
     let g = client(&s);
     let _h = g.grasp(0.0, 2.0, 0.3).unwrap();
     until("approach", Duration::from_secs(5), || {
         s.plant().command_duty > 0.0
     });
     // Dropping the client joins its threads and closes the socket; the link is lost from then.
+    let dropped_at = s.plant().time;
     drop(g);
-    let t = Instant::now();
-    until("motor off", Duration::from_millis(250), || {
+    until("motor off", Duration::from_secs(10), || {
         s.plant().command_duty == 0.0
     });
-    let stopped_after = t.elapsed();
+    let stopped_at = s
+        .plant()
+        .motor_stopped_at
+        .expect("the motor was running and stopped");
+    // Within the default watchdog period (the server's client timeout, 250 ms), on the device's
+    // clock, though the grasp's handle is still alive.
+    let stopped_after = stopped_at - dropped_at;
+    let watchdog = ServerOptions::default().client_timeout.as_secs_f64();
+    assert!(
+        (0.0..watchdog).contains(&stopped_after),
+        "stopped {stopped_after} s after the drop, watchdog {watchdog} s"
+    );
     assert_eq!(s.stats().link_losses, 1, "{:?}", s.stats());
     // A new client sees the fault, clears it and grasps.
     let g = client(&s);
@@ -208,7 +255,6 @@ fn a_client_dropped_mid_grasp_leaves_the_motor_stopped_and_the_server_serving() 
     g.reset_fault().unwrap();
     let mut h = g.grasp(0.0, 2.0, 0.3).unwrap();
     assert!(h.wait(Duration::from_secs(30)).unwrap().reached_goal);
-    assert!(stopped_after < Duration::from_millis(250));
 }
 
 #[test]
@@ -228,7 +274,7 @@ fn a_silent_goal_owner_loses_the_link_after_the_client_timeout() {
     until("approach", Duration::from_secs(5), || {
         s.plant().command_duty > 0.0
     });
-    until("motor off", Duration::from_secs(2), || {
+    until("motor off", Duration::from_secs(10), || {
         s.plant().command_duty == 0.0
     });
     assert_eq!(s.stats().link_losses, 1);
