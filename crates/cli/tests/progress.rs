@@ -61,3 +61,48 @@ fn experiments_report_their_progress_and_their_table() {
         "{lines:?}"
     );
 }
+
+#[test]
+fn a_long_rate_sensor_fit_reports_its_progress() {
+    // A 2 kHz mode (ζ = 0.02) sampled at 1 MHz for 50 ms: 50,000 samples.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("break.csv");
+    let mut csv = String::from("time (s),output (V)\n");
+    let (w, s) = (
+        2.0 * std::f64::consts::PI * 2000.0,
+        0.02 * 2.0 * std::f64::consts::PI * 2000.0,
+    );
+    for k in 0..50_000 {
+        let t = k as f64 * 1e-6;
+        let tau = t - 1e-3;
+        let y = if tau > 0.0 {
+            0.5 * (-s * tau).exp() * (w * tau).sin()
+        } else {
+            0.0
+        };
+        // A deterministic dither in place of noise (±1 mV).
+        let d = 1e-3 * ((k * 7919 % 2001) as f64 / 1000.0 - 1.0);
+        csv.push_str(&format!("{t:.7},{:.7}\n", y + d));
+    }
+    std::fs::write(&path, csv).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_piezogrip"))
+        .args(["identify", "rate-sensor", "--format", "json", "--data"])
+        .arg(&path)
+        .env("PIEZOGRIP_PROGRESS_EVERY", "0.05")
+        .output()
+        .expect("the binary runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
+    let f = v["natural_frequency"]
+        .as_f64()
+        .expect("a natural frequency");
+    assert!((f / w - 1.0).abs() < 0.01, "{f} rad/s against {w}");
+    let lines = progress_lines(&stderr, "fitting the rate sensor");
+    assert!(!lines.is_empty(), "no progress lines in: {stderr}");
+    let total = lines[0].1;
+    assert!(
+        lines.iter().all(|&(n, t)| t == total && n <= t),
+        "{lines:?}"
+    );
+}

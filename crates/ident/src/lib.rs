@@ -76,6 +76,7 @@ pub mod prep;
 pub mod report;
 mod search;
 pub mod sensor;
+mod solver;
 mod stack;
 pub mod synth;
 pub mod thesis;
@@ -94,6 +95,6 @@ pub use prep::{Resample, StepOptions, StepRecord, prepare_grid, saturation_index
 pub use report::{FitQuality, Series, Warning, WarningKind};
 pub use sensor::{
     Mode, ModeStdErrors, SensorFitOptions, SensorReport, SensorStdErrors, SensorSummary,
-    fit_rate_sensor,
+    fit_rate_sensor, fit_rate_sensor_with_progress,
 };
 pub use thesis::ThesisSteps;

@@ -191,7 +191,7 @@ impl SensorReport {
 }
 
 /// `(σ, ω_d)` of each mode plus linear amplitudes: the model `y₀ + Σ Aₘ e^{−σₘτ} sin(ω_{d,m} τ)`.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Damped {
     sigma: f64,
     wd: f64,
@@ -232,11 +232,10 @@ fn damped_basis(m: Damped, tau: &[f64], out: &mut Vec<f64>) {
 
 /// Least squares of `y` on the given columns plus a constant, by normal equations (≤ 3
 /// columns). Returns the SSR.
-fn project(y: &[f64], cols: &[&[f64]]) -> f64 {
+fn project(y: &[f64], yy: f64, cols: &[&[f64]]) -> f64 {
     let p = cols.len() + 1;
     let mut ata = Matrix3::<f64>::zeros();
     let mut aty = Vector3::<f64>::zeros();
-    let yy: f64 = y.iter().map(|v| v * v).sum();
     let col = |j: usize, k: usize| -> f64 { if j < cols.len() { cols[j][k] } else { 1.0 } };
     for (k, &yk) in y.iter().enumerate() {
         for i in 0..p {
@@ -258,7 +257,13 @@ fn project(y: &[f64], cols: &[&[f64]]) -> f64 {
     match ata.cholesky() {
         Some(ch) => {
             let th = ch.solve(&aty);
-            (yy - th.dot(&aty)).max(0.0)
+            let r = yy - th.dot(&aty);
+            // A NaN is no fit (`max` would make it a perfect one).
+            if r.is_nan() {
+                f64::INFINITY
+            } else {
+                r.max(0.0)
+            }
         }
         None => f64::INFINITY,
     }
@@ -266,39 +271,64 @@ fn project(y: &[f64], cols: &[&[f64]]) -> f64 {
 
 /// Grid search over damped frequency and damping ratio for one mode, with `fixed` modes'
 /// bases as further linear columns.
+/// The frequencies the grid search visits, rad/s: from `lo` up to `hi` in steps of 4 %.
+fn grid_frequencies(lo: f64, hi: f64) -> Vec<f64> {
+    // Bounded: `lo > 0` and the ratio is finite (both come from the record's span and step),
+    // so at most ln(hi/lo)/ln(1.04) + 1 steps.
+    let mut ws = Vec::new();
+    let mut w = lo;
+    while w <= hi && ws.len() < MAX_GRID_FREQUENCIES {
+        ws.push(w);
+        w *= 1.04;
+    }
+    ws
+}
+
+/// Never more frequencies than this (a 1e-300 s step would ask for 17,000 — the record's caps
+/// keep real ones far below).
+const MAX_GRID_FREQUENCIES: usize = 20_000;
+
+/// The best damped mode on the grid (least residual after projecting out `fixed` and a
+/// constant). The frequencies are searched in parallel; the result is the one a sequential
+/// scan would find (the lowest residual, the first frequency on ties). `tick` is called once
+/// per frequency.
 fn grid_mode(
     tau: &[f64],
     y: &[f64],
     fixed: &[Vec<f64>],
-    lo: f64,
-    hi: f64,
+    ws: &[f64],
     avoid: Option<f64>,
+    tick: &(dyn Fn() + Sync),
 ) -> Option<Damped> {
+    use rayon::prelude::*;
     const ZETAS: [f64; 12] = [
         0.005, 0.01, 0.02, 0.035, 0.05, 0.08, 0.12, 0.17, 0.25, 0.35, 0.5, 0.7,
     ];
-    let mut best: Option<(f64, Damped)> = None;
-    let mut basis = Vec::new();
-    let mut w = lo;
-    while w <= hi {
-        if avoid.is_none_or(|a| (w / a - 1.0).abs() > 0.2) {
-            for &z in &ZETAS {
+    let yy: f64 = y.iter().map(|v| v * v).sum();
+    ws.par_iter()
+        .enumerate()
+        .inspect(|_| tick())
+        .filter(|(_, w)| avoid.is_none_or(|a| (*w / a - 1.0).abs() > 0.2))
+        .map_init(Vec::new, |basis, (i, &w)| {
+            let mut best: Option<(f64, usize, Damped)> = None;
+            for (j, &z) in ZETAS.iter().enumerate() {
                 let m = Damped {
                     sigma: z * w / (1.0 - z * z).sqrt(),
                     wd: w,
                 };
-                damped_basis(m, tau, &mut basis);
+                damped_basis(m, tau, basis);
                 let mut cols: Vec<&[f64]> = fixed.iter().map(|v| v.as_slice()).collect();
-                cols.push(&basis);
-                let ssr = project(y, &cols);
+                cols.push(basis);
+                let ssr = project(y, yy, &cols);
                 if best.is_none_or(|b| ssr < b.0) {
-                    best = Some((ssr, m));
+                    best = Some((ssr, i * ZETAS.len() + j, m));
                 }
             }
-        }
-        w *= 1.04;
-    }
-    best.map(|b| b.1)
+            best
+        })
+        .flatten()
+        .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+        .map(|b| b.2)
 }
 
 /// The LM problem: `x = [ln σ₁, ln ω₁, A₁, (ln σ₂, ln ω₂, A₂), (t₀), y₀]`.
@@ -309,6 +339,8 @@ struct Problem<'a> {
     fit_trigger: bool,
     t0_fixed: f64,
     x: DVector<f64>,
+    /// Called once per residual evaluation (progress).
+    tick: &'a (dyn Fn() + Sync),
 }
 
 impl Problem<'_> {
@@ -363,6 +395,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     }
 
     fn residuals(&self) -> Option<DVector<f64>> {
+        (self.tick)();
         let m = self.model();
         if !self.x.iter().all(|v| v.is_finite()) || !m.iter().all(|v| v.is_finite()) {
             return Some(DVector::from_element(self.y.len(), 1e30));
@@ -446,6 +479,19 @@ fn detect_trigger(time: &[f64], y: &[f64]) -> Result<(f64, f64)> {
 /// Fits the rate sensor to a pencil-break record (see the module documentation). The input
 /// column, if any, is ignored.
 pub fn fit_rate_sensor(rec: &Record, opts: &SensorFitOptions) -> Result<SensorReport> {
+    fit_rate_sensor_with_progress(rec, opts, &|_, _| {})
+}
+
+/// [`fit_rate_sensor`], calling `progress(done, total)` as the work advances: one unit per
+/// frequency of each mode's grid search, then one per solver evaluation up to its budget
+/// (`patience` × (parameters + 1)); `total` is known once the record is prepared and does not
+/// change after. The solver usually stops well before its budget: the last call is then
+/// `(total, total)`. Called from several threads at once during the grid search.
+pub fn fit_rate_sensor_with_progress(
+    rec: &Record,
+    opts: &SensorFitOptions,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<SensorReport> {
     check_option(
         "step",
         opts.step,
@@ -499,17 +545,28 @@ pub fn fit_rate_sensor(rec: &Record, opts: &SensorFitOptions) -> Result<SensorRe
         2.0 * std::f64::consts::PI * 1.5 / t_post,
         std::f64::consts::PI / (4.0 * dt),
     );
-    let first = grid_mode(&tau, &y, &[], lo, hi, None).ok_or_else(|| {
+    let ws = grid_frequencies(lo, hi);
+    let params = 3 * modes + usize::from(opts.fit_trigger) + 1;
+    let budget = (opts.patience.max(1) * (params + 1)) as u64;
+    let total = (ws.len() * modes) as u64 + budget;
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let tick = || {
+        let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        progress(d.min(total), total);
+    };
+    progress(0, total);
+    let first = grid_mode(&tau, &y, &[], &ws, None, &tick).ok_or_else(|| {
         Error::Solver("the record is too short for any mode to be resolved".into())
     })?;
     let mut start = vec![first];
     if opts.second_mode {
         let mut b1 = Vec::new();
         damped_basis(first, &tau, &mut b1);
-        let second = grid_mode(&tau, &y, &[b1], lo, hi, Some(first.wd))
+        let second = grid_mode(&tau, &y, &[b1], &ws, Some(first.wd), &tick)
             .ok_or_else(|| Error::Solver("no second mode could be placed".into()))?;
         start.push(second);
     }
+
     // Linear amplitudes at the start.
     let mut x0 = Vec::new();
     {
@@ -540,6 +597,7 @@ pub fn fit_rate_sensor(rec: &Record, opts: &SensorFitOptions) -> Result<SensorRe
         fit_trigger: opts.fit_trigger,
         t0_fixed: t0,
         x: DVector::from_vec(x0),
+        tick: &tick,
     };
     let (problem, report) = LevenbergMarquardt::new()
         .with_ftol(1e-12)
@@ -547,10 +605,13 @@ pub fn fit_rate_sensor(rec: &Record, opts: &SensorFitOptions) -> Result<SensorRe
         .with_gtol(1e-12)
         .with_patience(opts.patience.max(1))
         .minimize(problem);
+    progress(total, total);
     let converged = report.termination.was_successful();
     let model = problem.model();
     if !model.iter().all(|v| v.is_finite()) {
-        return Err(Error::Solver(format!("{:?}", report.termination)));
+        return Err(Error::Solver(crate::solver::termination_text(
+            &report.termination,
+        )));
     }
     let jac = problem
         .jacobian()
@@ -700,8 +761,9 @@ pub fn fit_rate_sensor(rec: &Record, opts: &SensorFitOptions) -> Result<SensorRe
         warnings.push(Warning::new(
             WarningKind::NotConverged,
             format!(
-                "the solver stopped after {} evaluations without passing its convergence test ({:?})",
-                report.number_of_evaluations, report.termination
+                "the solver stopped after {} evaluations without passing its convergence test ({})",
+                report.number_of_evaluations,
+                crate::solver::termination_text(&report.termination)
             ),
         ));
     }
@@ -727,7 +789,7 @@ pub fn fit_rate_sensor(rec: &Record, opts: &SensorFitOptions) -> Result<SensorRe
         step: opts.step,
         solver: SolverInfo {
             evaluations: report.number_of_evaluations,
-            termination: format!("{:?}", report.termination),
+            termination: crate::solver::termination_text(&report.termination),
             converged,
         },
         warnings,
@@ -803,5 +865,127 @@ impl fmt::Display for SensorSummary {
 impl fmt::Display for SensorReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         self.summary.fmt(f)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The parallel grid search finds what a plain sequential scan of the same grid finds (the
+    /// first strict minimum in frequency-then-damping order), on a noisy two-mode record.
+    #[test]
+    fn the_parallel_grid_is_the_sequential_scan() {
+        let dt = 2e-6;
+        let tau: Vec<f64> = (0..4000).map(|k| (k as f64 - 200.0) * dt).collect();
+        let mut rng = 12345u64;
+        let y: Vec<f64> = tau
+            .iter()
+            .map(|&t| {
+                rng = rng
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let noise = ((rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.02;
+                let s = if t >= 0.0 {
+                    (-900.0 * t).exp() * (2.0 * std::f64::consts::PI * 7000.0 * t).sin()
+                        + 0.3 * (-200.0 * t).exp() * (2.0 * std::f64::consts::PI * 1500.0 * t).sin()
+                } else {
+                    0.0
+                };
+                s + noise
+            })
+            .collect();
+        let t_post = tau[tau.len() - 1];
+        let ws = grid_frequencies(
+            2.0 * std::f64::consts::PI * 1.5 / t_post,
+            std::f64::consts::PI / (4.0 * dt),
+        );
+        let calls = std::sync::atomic::AtomicUsize::new(0);
+        let tick = || {
+            calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        };
+        let yy: f64 = y.iter().map(|v| v * v).sum();
+        let sequential = |fixed: &[Vec<f64>], avoid: Option<f64>| {
+            let mut best: Option<(f64, Damped)> = None;
+            let mut basis = Vec::new();
+            for &w in &ws {
+                if avoid.is_some_and(|a| (w / a - 1.0).abs() <= 0.2) {
+                    continue;
+                }
+                for z in [
+                    0.005, 0.01, 0.02, 0.035, 0.05, 0.08, 0.12, 0.17, 0.25, 0.35, 0.5, 0.7,
+                ] {
+                    let m = Damped {
+                        sigma: z * w / (1.0 - z * z).sqrt(),
+                        wd: w,
+                    };
+                    damped_basis(m, &tau, &mut basis);
+                    let mut cols: Vec<&[f64]> = fixed.iter().map(|v| v.as_slice()).collect();
+                    cols.push(&basis);
+                    let ssr = project(&y, yy, &cols);
+                    if best.is_none_or(|b| ssr < b.0) {
+                        best = Some((ssr, m));
+                    }
+                }
+            }
+            best.map(|b| b.1)
+        };
+        let first = grid_mode(&tau, &y, &[], &ws, None, &tick).unwrap();
+        assert_eq!(Some(first), sequential(&[], None));
+        // The 7 kHz mode, within a grid step.
+        let f = first.wd / (2.0 * std::f64::consts::PI);
+        assert!((f / 7000.0 - 1.0).abs() < 0.04, "{f} Hz");
+        let mut b1 = Vec::new();
+        damped_basis(first, &tau, &mut b1);
+        let second = grid_mode(
+            &tau,
+            &y,
+            std::slice::from_ref(&b1),
+            &ws,
+            Some(first.wd),
+            &tick,
+        );
+        assert_eq!(second, sequential(&[b1], Some(first.wd)));
+        // One tick per frequency and search.
+        assert_eq!(calls.into_inner(), 2 * ws.len());
+    }
+
+    #[test]
+    fn progress_counts_up_to_a_fixed_total() {
+        let r = piezogrip_lti::TransferFunction::from_descending(&[1e6, 0.0], &[1.0, 1.4e4, 1.8e9])
+            .unwrap();
+        let rec = crate::synth::pencil_break_record(
+            &r,
+            -0.01,
+            &crate::synth::SynthOptions {
+                trigger_time: 1e-4,
+                duration: 2e-3,
+                dt: 1e-6,
+                snr_db: Some(40.0),
+                seed: 4,
+                ..crate::synth::SynthOptions::default()
+            },
+        )
+        .unwrap();
+        let seen = std::sync::Mutex::new(Vec::new());
+        let opts = SensorFitOptions {
+            step: -0.01,
+            ..SensorFitOptions::default()
+        };
+        let fit = fit_rate_sensor_with_progress(&rec, &opts, &|d, n| {
+            seen.lock().unwrap().push((d, n));
+        })
+        .unwrap();
+        let seen = seen.into_inner().unwrap();
+        let total = seen[0].1;
+        assert_eq!(seen[0].0, 0);
+        assert!(seen.iter().all(|&(d, n)| n == total && d <= n), "{seen:?}");
+        assert_eq!(*seen.last().unwrap(), (total, total));
+        // The solver's budget is 100 evaluations per (parameter + 1), for 5 parameters (σ, ω,
+        // A, t₀, y₀); the rest is the grid, one unit per frequency, every one reported.
+        let grid = total - 100 * 6;
+        assert!(grid > 100, "{total}");
+        assert!(seen.len() as u64 > grid, "{} calls", seen.len());
+        assert!(fit.summary.solver.converged);
     }
 }

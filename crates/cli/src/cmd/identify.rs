@@ -5,7 +5,7 @@ use crate::error::{CliError, Result, usage, usage_msg};
 use crate::output::{Format, Sink, json};
 use piezogrip_ident::{
     Column, CsvOptions, Method, PlantFitOptions, SensorFitOptions, Series, StepOptions, StepRecord,
-    fit_plant, fit_rate_sensor, read_csv,
+    fit_plant, fit_rate_sensor_with_progress, read_csv,
 };
 use piezogrip_plot::{LinePlot, LineStyle, Panel, Trace};
 use std::path::Path;
@@ -238,7 +238,14 @@ fn sensor(a: IdentifySensorArgs) -> Result<()> {
         window: a.window.map(|v| finite("--window", v)).transpose()?,
         ..SensorFitOptions::default()
     };
-    let report = fit_rate_sensor(&rec, &opts).map_err(fit_error)?;
+    // A long record (millions of samples) takes minutes: say how far the fit is.
+    let pb = crate::cmd::show::progress(0, "fitting the rate sensor");
+    let report = fit_rate_sensor_with_progress(&rec, &opts, &|d, n| {
+        pb.set_length(n);
+        pb.set_position(d);
+    });
+    pb.finish_and_clear();
+    let report = report.map_err(fit_error)?;
     if let Some(path) = &a.plot.plot {
         let fig = fit_figure(
             "Rate-sensor fit: pencil-break record and model",
