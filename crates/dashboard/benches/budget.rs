@@ -40,6 +40,9 @@ fn get(rt: &tokio::runtime::Runtime, router: &axum::Router, uri: &str) -> usize 
     })
 }
 
+/// `/api/margins` for 10⁶/((s+1)(s+2)…(s+10)).
+const ORDER_12: &str = "/api/margins?plant=1e6%2F((s%2B1)*(s%2B2)*(s%2B3)*(s%2B4)*(s%2B5)*(s%2B6)*(s%2B7)*(s%2B8)*(s%2B9)*(s%2B10))";
+
 fn bench(c: &mut Criterion) {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(1)
@@ -50,6 +53,14 @@ fn bench(c: &mut Criterion) {
     c.bench_function("step/thesis", |b| b.iter(|| get(&rt, &router, "/api/step")));
     c.bench_function("locus/thesis", |b| {
         b.iter(|| get(&rt, &router, "/api/rlocus"))
+    });
+    c.bench_function("margins/thesis", |b| {
+        b.iter(|| get(&rt, &router, "/api/margins"))
+    });
+    // A tenth-order plant (with the rate sensor, a closed loop of order 12): the estimate's
+    // cubic scaling in the degree checked against a second point.
+    c.bench_function("margins/order-12", |b| {
+        b.iter(|| get(&rt, &router, ORDER_12))
     });
     c.bench_function("tune/thesis", |b| b.iter(|| get(&rt, &router, "/api/tune")));
     c.bench_function("simulate/force-step-0.5s", |b| {

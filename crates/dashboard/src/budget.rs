@@ -133,10 +133,13 @@ pub fn locus(gains: usize, degree: usize) -> Cost {
     }
 }
 
-/// Margins and the stability range: a frequency search and a bisection of at most a few hundred
-/// root findings of degree `degree`.
+/// Margins and the stability range: a frequency search and a bisection, counted as root
+/// findings of degree `degree`. This crate's bench measured `margins/thesis` (a loop of degree
+/// 6) at 711 µs and `margins/order-12` at 360 µs (medians, a loaded machine): the whole request
+/// costs about ten degree-6 root findings ([`ROOTS6_SECONDS`]); twenty are counted, and the
+/// cubic scaling in the degree keeps the estimate above the measured cost of the larger loop.
 pub fn margins(degree: usize) -> Cost {
-    const ROOT_FINDINGS: f64 = 400.0;
+    const ROOT_FINDINGS: f64 = 20.0;
     Cost {
         what: "margins",
         seconds: ROOT_FINDINGS * ROOTS6_SECONDS * cubed(degree),
