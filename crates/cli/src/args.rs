@@ -94,12 +94,9 @@ pub struct PilArgs {
     /// The apparatus.
     #[command(flatten)]
     pub apparatus: ApparatusFileArgs,
-    /// Feedforward gain K (V/V). Default: the gripper's [controller] gain.
-    #[arg(long, value_name = "K", allow_hyphen_values = true)]
-    pub gain: Option<f64>,
-    /// Rate gain ℓ (V/V). Default: the gripper's [controller] rate_gain.
-    #[arg(long, value_name = "L", allow_hyphen_values = true)]
-    pub rate_gain: Option<f64>,
+    /// The gains.
+    #[command(flatten)]
+    pub gains: GainArgs,
     /// Loop architecture.
     #[command(flatten)]
     pub loop_kind: LoopArgs,
@@ -114,9 +111,9 @@ pub struct PilArgs {
         allow_hyphen_values = true
     )]
     pub target: f64,
-    /// Noise seed.
-    #[arg(long, value_name = "N", default_value_t = 0)]
-    pub seed: u64,
+    /// The noise seed.
+    #[command(flatten)]
+    pub noise: SeedArgs,
     /// The firmware image (ELF); default the one `bash .ci/cross.sh` builds.
     #[arg(long, value_name = "ELF")]
     pub image: Option<PathBuf>,
@@ -216,12 +213,9 @@ pub struct SimulateArgs {
     /// Grasp only: target force (N). Default 2.7.
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub target: Option<f64>,
-    /// Feedforward gain K (V/V). Default: the gripper's [controller] gain.
-    #[arg(long, value_name = "K", allow_hyphen_values = true)]
-    pub gain: Option<f64>,
-    /// Rate gain ℓ (V/V). Default: the gripper's [controller] rate_gain.
-    #[arg(long, value_name = "L", allow_hyphen_values = true)]
-    pub rate_gain: Option<f64>,
+    /// The gains.
+    #[command(flatten)]
+    pub gains: GainArgs,
     /// Loop architecture.
     #[command(flatten)]
     pub loop_kind: LoopArgs,
@@ -262,9 +256,9 @@ pub struct SimulateArgs {
     /// instead of stepping it.
     #[arg(long, value_name = "N_PER_S", allow_hyphen_values = true)]
     pub ramp: Option<f64>,
-    /// Noise seed.
-    #[arg(long, value_name = "N", default_value_t = 0)]
-    pub seed: u64,
+    /// The noise seed.
+    #[command(flatten)]
+    pub noise: SeedArgs,
     /// Run even when the estimated memory or time passes the limits (2 GiB, 10 min).
     #[arg(long)]
     pub allow_large: bool,
@@ -329,21 +323,18 @@ pub struct DigitalArgs {
         default_value = "250,500,1000,2000,5000,10000"
     )]
     pub rates: String,
-    /// Feedforward gain K (V/V). Default: the gripper's [controller] gain.
-    #[arg(long, value_name = "K", allow_hyphen_values = true)]
-    pub gain: Option<f64>,
-    /// Rate gain ℓ (V/V). Default: the gripper's [controller] rate_gain.
-    #[arg(long, value_name = "L", allow_hyphen_values = true)]
-    pub rate_gain: Option<f64>,
+    /// The gains.
+    #[command(flatten)]
+    pub gains: GainArgs,
     /// Loop architecture.
     #[command(flatten)]
     pub loop_kind: LoopArgs,
     /// The apparatus.
     #[command(flatten)]
     pub apparatus: ApparatusFileArgs,
-    /// Noise seed.
-    #[arg(long, value_name = "N", default_value_t = 0)]
-    pub seed: u64,
+    /// The noise seed.
+    #[command(flatten)]
+    pub noise: SeedArgs,
     /// Output.
     #[command(flatten)]
     pub output: OutputArgs,
@@ -589,13 +580,9 @@ pub struct LoopArgs {
 /// `fig1|fig23` → the thesis's [`LoopKind`] (the one loop enum of the host crates).
 fn loop_kind_parser() -> impl clap::builder::TypedValueParser<Value = LoopKind> {
     use clap::builder::TypedValueParser;
-    clap::builder::PossibleValuesParser::new(["fig1", "fig23"]).map(|s| {
-        if s == "fig23" {
-            LoopKind::Fig23
-        } else {
-            LoopKind::Fig1
-        }
-    })
+    // The possible values are the enum's names, so `FromStr` cannot fail here; it reports a
+    // clap value error if it ever did.
+    clap::builder::PossibleValuesParser::new(LoopKind::NAMES).try_map(|s| s.parse::<LoopKind>())
 }
 
 impl LoopArgs {
@@ -624,6 +611,42 @@ impl From<LoopArgs> for LoopKind {
     fn from(l: LoopArgs) -> Self {
         l.kind()
     }
+}
+
+/// The `--gain` and `--rate-gain` flags, shared by every command that closes the loop at one
+/// gain pair.
+#[derive(Debug, Args, Clone, Copy, Default)]
+pub struct GainArgs {
+    /// Feedforward gain K (V/V). Default: the gripper's [controller] gain.
+    #[arg(long, value_name = "K", allow_hyphen_values = true)]
+    pub gain: Option<f64>,
+    /// Rate gain ℓ (V/V). Default: the gripper's [controller] rate_gain.
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
+    pub rate_gain: Option<f64>,
+}
+
+impl GainArgs {
+    /// The gains (K, ℓ), V/V: each flag given, else the gripper's, else Test 1's.
+    pub fn resolve(self, l: LoopArgs) -> (f64, f64) {
+        l.gains(self.gain, self.rate_gain)
+    }
+
+    /// Each flag given, else the gripper's [controller] value, else `None` (the scenario's
+    /// default).
+    pub fn or_gripper(self, l: LoopArgs) -> (Option<f64>, Option<f64>) {
+        (
+            self.gain.or(l.default_gains.map(|g| g.0)),
+            self.rate_gain.or(l.default_gains.map(|g| g.1)),
+        )
+    }
+}
+
+/// The `--seed` flag of the simulated apparatus's noise.
+#[derive(Debug, Args, Clone, Copy, Default)]
+pub struct SeedArgs {
+    /// Noise seed.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub seed: u64,
 }
 
 /// The models: plant and rate sensor.
@@ -667,12 +690,9 @@ pub struct SystemArgs {
     /// The models.
     #[command(flatten)]
     pub models: ModelArgs,
-    /// Feedforward gain K (V/V). Default: the gripper's [controller] gain.
-    #[arg(long, value_name = "K", allow_hyphen_values = true)]
-    pub gain: Option<f64>,
-    /// Rate feedback gain ℓ (V/V). Default: the gripper's [controller] rate_gain.
-    #[arg(long, value_name = "L", allow_hyphen_values = true)]
-    pub rate_gain: Option<f64>,
+    /// The gains.
+    #[command(flatten)]
+    pub gains: GainArgs,
     /// Loop architecture.
     #[command(flatten)]
     pub loop_kind: LoopArgs,
@@ -682,7 +702,7 @@ impl SystemArgs {
     /// The force loop the flags describe.
     pub fn force_loop(&self) -> Result<ForceLoop> {
         let (plant, rate_sensor) = self.models.models()?;
-        let (gain, rate_gain) = self.loop_kind.gains(self.gain, self.rate_gain);
+        let (gain, rate_gain) = self.gains.resolve(self.loop_kind);
         finite("--gain", gain)?;
         finite("--rate-gain", rate_gain)?;
         if gain == 0.0 {
@@ -1150,9 +1170,9 @@ pub struct VirtualArgs {
         allow_hyphen_values = true
     )]
     pub client_timeout: f64,
-    /// Noise seed.
-    #[arg(long, value_name = "N", default_value_t = 0)]
-    pub seed: u64,
+    /// The noise seed.
+    #[command(flatten)]
+    pub noise: SeedArgs,
     /// Stop after this many seconds (default: run until interrupted).
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub duration: Option<f64>,

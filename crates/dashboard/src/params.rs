@@ -212,7 +212,7 @@ impl Params {
         self.choice(
             "loop",
             LoopKind::Fig1,
-            &[("fig1", LoopKind::Fig1), ("fig23", LoopKind::Fig23)],
+            &LoopKind::ALL.map(|l| (l.name(), l)),
         )
     }
 

@@ -17,8 +17,14 @@
 //! The laws are pure functions; the sample period enters only through the conditioning (the
 //! numeric derivative and the filters) and the setpoint ramp, never hidden in a gain.
 
-/// Which block diagram the controller implements.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Which block diagram the controller implements: the workspace's one loop enum (the thesis
+/// crate re-exports it as `LoopKind`, the gripper file reads it as its `law`, the command line
+/// as `--loop`). Its spellings are [`Law::name`] (`"fig1"`, `"fig23"`: [`FromStr`] and
+/// [`Display`] use it), [`Law::figure`] and [`Law::description`].
+///
+/// [`FromStr`]: core::str::FromStr
+/// [`Display`]: core::fmt::Display
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Law {
     /// Figure 1: u = K·(r − F − ℓ·Ḟ).
     #[default]
@@ -27,7 +33,60 @@ pub enum Law {
     Fig23,
 }
 
+/// The one spelling table of [`Law`]: (law, name, figure, description).
+const SPELLINGS: [(Law, &str, &str, &str); 2] = [
+    (
+        Law::Fig1,
+        "fig1",
+        "Figure 1",
+        "Figure 1: u = K·(r − F − ℓ·R F)",
+    ),
+    (
+        Law::Fig23,
+        "fig23",
+        "Figure 23",
+        "Figure 23: u = K·(r − F) − ℓ·R F",
+    ),
+];
+
+/// A law's name that is neither `"fig1"` nor `"fig23"` (the caller names the value).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParseLawError;
+
+impl core::fmt::Display for ParseLawError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("expected \"fig1\" or \"fig23\"")
+    }
+}
+
+impl core::error::Error for ParseLawError {}
+
 impl Law {
+    /// Both laws, Figure 1 first.
+    pub const ALL: [Law; 2] = [Law::Fig1, Law::Fig23];
+    /// Their names, in the order of [`Law::ALL`].
+    pub const NAMES: [&'static str; 2] = [SPELLINGS[0].1, SPELLINGS[1].1];
+
+    const fn spelling(self) -> (Law, &'static str, &'static str, &'static str) {
+        // The discriminants are the table's indices (Fig1 = 0, Fig23 = 1).
+        SPELLINGS[self as usize]
+    }
+
+    /// `"fig1"` or `"fig23"`: the name in files, flags and query strings.
+    pub const fn name(self) -> &'static str {
+        self.spelling().1
+    }
+
+    /// `"Figure 1"` or `"Figure 23"`.
+    pub const fn figure(self) -> &'static str {
+        self.spelling().2
+    }
+
+    /// The figure and its law, `"Figure 1: u = K·(r − F − ℓ·R F)"`.
+    pub const fn description(self) -> &'static str {
+        self.spelling().3
+    }
+
     /// The law's output u (V) for gains `gain` = K and `rate_gain` = ℓ (both V/V), reference
     /// `reference` = r, force signal `force` = F and rate signal `rate` = Ḟ (all V at the adder).
     #[inline]
@@ -36,6 +95,25 @@ impl Law {
             Self::Fig1 => gain * (reference - force - rate_gain * rate),
             Self::Fig23 => gain * (reference - force) - rate_gain * rate,
         }
+    }
+}
+
+impl core::fmt::Display for Law {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl core::str::FromStr for Law {
+    type Err = ParseLawError;
+
+    /// `"fig1"` or `"fig23"`, exactly.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        SPELLINGS
+            .iter()
+            .find(|sp| sp.1 == s)
+            .map(|sp| sp.0)
+            .ok_or(ParseLawError)
     }
 }
 
@@ -120,6 +198,20 @@ impl SetpointRamp {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn names_round_trip_and_nothing_else_parses() {
+        for law in Law::ALL {
+            assert_eq!(law.name().parse::<Law>(), Ok(law));
+            assert!(law.description().starts_with(law.figure()));
+        }
+        assert_eq!(Law::Fig1.name(), "fig1");
+        assert_eq!(Law::Fig23.name(), "fig23");
+        assert_eq!(SPELLINGS[Law::Fig23 as usize].0, Law::Fig23);
+        for bad in ["", "Fig1", "fig 1", "fig2", "figure1"] {
+            assert_eq!(bad.parse::<Law>(), Err(ParseLawError));
+        }
+    }
+
     use super::*;
 
     fn close(a: f32, b: f32) -> bool {

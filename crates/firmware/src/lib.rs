@@ -145,7 +145,7 @@ pub use controller::{
 };
 pub use error::Error;
 pub use grasp::{Grasp, GraspConfig, GraspState, GraspStatus, Timeout};
-pub use law::{Law, RateSource, SetpointRamp};
+pub use law::{Law, ParseLawError, RateSource, SetpointRamp};
 pub use output::{DeadZone, Direction, Dispatcher, Drive, OutputConfig};
 pub use slip::{ReflexConfig, SlipDetector, SlipDetectorConfig, SlipSample};
 pub use supervisor::{Fault, FaultSet, MAX_FORCE, Supervisor, SupervisorConfig};

@@ -11,7 +11,7 @@
 use crate::error::{Result, invalid};
 use piezogrip_firmware::units::{Hertz, Newtons, Seconds, Volts};
 use piezogrip_firmware::{
-    ControllerConfig, DeadZone, ForceController, GaugeConfig, GraspConfig, Law, OutputConfig,
+    ControllerConfig, DeadZone, ForceController, GaugeConfig, GraspConfig, OutputConfig,
     PvdfConfig, RateSource, ReflexConfig, SupervisorConfig,
 };
 use serde::{Deserialize, Serialize};
@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerSection {
     /// `"fig1"` or `"fig23"`.
+    #[serde(with = "piezogrip_thesis::loops::serde_law")]
     pub law: LawName,
     /// Feedforward gain K, V/V.
     pub gain: f64,
@@ -53,16 +54,9 @@ pub struct ControllerSection {
     pub written_hash: Option<String>,
 }
 
-/// The law's name in the file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum LawName {
-    /// Figure 1.
-    #[default]
-    Fig1,
-    /// Figure 23.
-    Fig23,
-}
+/// The law's name in the file: the firmware's [`Law`](piezogrip_firmware::Law) (`"fig1"`,
+/// `"fig23"`).
+pub use piezogrip_firmware::Law as LawName;
 
 /// The rate source's name in the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -202,10 +196,7 @@ impl ControllerSection {
         let c = &g.controller;
         let f = |x: f32| x as f64;
         Self {
-            law: match c.law {
-                Law::Fig1 => LawName::Fig1,
-                Law::Fig23 => LawName::Fig23,
-            },
+            law: c.law,
             gain: f(c.gain),
             rate_gain: f(c.rate_gain),
             allow_negative_rate_gain: c.allow_negative_rate_gain,
@@ -282,10 +273,7 @@ impl ControllerSection {
         let f = |x: f64| x as f32;
         let controller = ControllerConfig {
             sample_period: Seconds(f(1.0 / self.sample_rate)),
-            law: match self.law {
-                LawName::Fig1 => Law::Fig1,
-                LawName::Fig23 => Law::Fig23,
-            },
+            law: self.law,
             gain: f(self.gain),
             rate_gain: f(self.rate_gain),
             allow_negative_rate_gain: self.allow_negative_rate_gain,

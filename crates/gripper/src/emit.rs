@@ -7,7 +7,7 @@
 //! firmware will hold, printed so that they read back to the same f32.
 
 use crate::Gripper;
-use piezogrip_firmware::{GraspConfig, Law, RateSource};
+use piezogrip_firmware::{GraspConfig, RateSource};
 
 /// An f32 as a Rust literal that reads back to the same value (`300.0`, `1e-6`, `-10.0`).
 fn lit(x: f32) -> String {
@@ -31,10 +31,8 @@ fn opt(x: Option<f32>, wrap: &str) -> String {
 pub fn rust(g: &Gripper) -> String {
     let f: &GraspConfig = &g.firmware;
     let c = &f.controller;
-    let law = match c.law {
-        Law::Fig1 => "Law::Fig1",
-        Law::Fig23 => "Law::Fig23",
-    };
+    // The variant's Rust path: its `Debug` is its identifier.
+    let law = format!("Law::{:?}", c.law);
     let source = match c.rate_source {
         RateSource::Pvdf => "RateSource::Pvdf",
         RateSource::NumericDerivative => "RateSource::NumericDerivative",

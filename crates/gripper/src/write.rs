@@ -203,11 +203,7 @@ pub fn set_gains(
     check_not_hand_edited(text, "controller", force)?;
     let mut doc = parse_mut(text)?;
     let t = section_mut(&mut doc, "controller");
-    let law = match law {
-        crate::controller::LawName::Fig1 => "fig1",
-        crate::controller::LawName::Fig23 => "fig23",
-    };
-    set(t, "law", Value::from(law));
+    set(t, "law", Value::from(law.name()));
     set(t, "gain", Value::from(gain));
     set(t, "rate_gain", Value::from(rate_gain));
     let out = stamp_section(&doc.to_string(), "controller")?;

@@ -9,7 +9,7 @@
 use crate::error::{Error, Result};
 use crate::qemu::{Qemu, QemuOptions};
 use piezogrip_firmware::units::Seconds;
-use piezogrip_firmware::{ControllerConfig, Direction, Law};
+use piezogrip_firmware::{ControllerConfig, Direction};
 use piezogrip_link::{Command, DriveOut, GraspPhase, Mode, Reply, Sample, Setup};
 use piezogrip_plant::reference::THESIS_STEP;
 use piezogrip_plant::{Apparatus, Drive, Initial, Readings, Reference};
@@ -132,13 +132,6 @@ pub struct PilRun {
     pub wall: Duration,
 }
 
-fn law_of(k: LoopKind) -> Law {
-    match k {
-        LoopKind::Fig1 => Law::Fig1,
-        LoopKind::Fig23 => Law::Fig23,
-    }
-}
-
 fn every(apparatus: &Apparatus, sample_rate: f64) -> Result<u64> {
     let dt = apparatus.simulation.dt;
     let steps = 1.0 / (sample_rate * dt);
@@ -166,7 +159,7 @@ fn force_config(apparatus: &Apparatus, o: &PilOptions) -> ControllerConfig {
     let rate_gain = o.rate_gain.unwrap_or(DEFAULT_RATE_GAIN);
     let mut c = ControllerConfig {
         sample_period: Seconds((1.0 / o.sample_rate) as f32),
-        law: law_of(o.law),
+        law: o.law,
         gain: o.gain.unwrap_or(DEFAULT_GAIN) as f32,
         rate_gain: rate_gain as f32,
         allow_negative_rate_gain: rate_gain < 0.0,
@@ -184,7 +177,7 @@ fn grasp_options(o: &PilOptions) -> GraspOptions {
         ..GraspOptions::default()
     };
     g.controller.sample_period = Seconds((1.0 / o.sample_rate) as f32);
-    g.controller.law = law_of(o.law);
+    g.controller.law = o.law;
     if let Some(k) = o.gain {
         g.controller.gain = k as f32;
     }
@@ -532,7 +525,7 @@ pub fn run_pil(apparatus: &Apparatus, o: &PilOptions, q: &QemuOptions) -> Result
         PilScenario::Grasp => "firmware grasp sequencer on QEMU mps2-an386 (Cortex-M4F)".into(),
         _ => format!(
             "firmware {:?} K={} ℓ={} at {} Hz on QEMU mps2-an386 (Cortex-M4F)",
-            law_of(o.law),
+            o.law,
             o.gain.unwrap_or(DEFAULT_GAIN),
             o.rate_gain.unwrap_or(DEFAULT_RATE_GAIN),
             o.sample_rate

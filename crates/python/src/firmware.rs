@@ -3,7 +3,7 @@
 use crate::args::{bad, finite};
 use piezogrip_firmware::units::{Hertz, Newtons, Seconds, Volts};
 use piezogrip_firmware::{
-    ControllerConfig, Direction, Fault, ForceController, Law, Output, RateSource, Readings,
+    ControllerConfig, Direction, Fault, ForceController, Output, RateSource, Readings,
 };
 use pyo3::prelude::*;
 
@@ -105,16 +105,7 @@ impl PyForceController {
     ) -> PyResult<Self> {
         let mut cfg = ControllerConfig {
             sample_period: Seconds(finite(sample_period, "sample_period")? as f32),
-            law: match law {
-                "fig1" => Law::Fig1,
-                "fig23" => Law::Fig23,
-                _ => {
-                    return Err(bad(
-                        "law",
-                        format!("{law:?}: expected \"fig1\" or \"fig23\""),
-                    ));
-                }
-            },
+            law: crate::gripper::loop_kind(law, "law")?,
             gain: finite(gain, "gain")? as f32,
             rate_gain: finite(rate_gain, "rate_gain")? as f32,
             allow_negative_rate_gain,
@@ -178,16 +169,7 @@ impl PyForceController {
     /// Changes the law and gains (bumpless over the configured time).
     #[pyo3(signature = (gain, rate_gain, law = "fig1"))]
     fn set_gains(&mut self, gain: f64, rate_gain: f64, law: &str) -> PyResult<()> {
-        let law = match law {
-            "fig1" => Law::Fig1,
-            "fig23" => Law::Fig23,
-            _ => {
-                return Err(bad(
-                    "law",
-                    format!("{law:?}: expected \"fig1\" or \"fig23\""),
-                ));
-            }
-        };
+        let law = crate::gripper::loop_kind(law, "law")?;
         self.inner
             .set_gains(
                 law,

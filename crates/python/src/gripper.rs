@@ -90,12 +90,9 @@ fn load_apparatus(path: std::path::PathBuf) -> PyResult<PyApparatus> {
     PyApparatus::load(path)
 }
 
-fn loop_kind(s: &str, name: &str) -> PyResult<LoopKind> {
-    match s {
-        "fig1" => Ok(LoopKind::Fig1),
-        "fig23" => Ok(LoopKind::Fig23),
-        _ => Err(bad(name, format!("{s:?}: expected \"fig1\" or \"fig23\""))),
-    }
+/// `"fig1"` or `"fig23"` (the firmware's spelling table) for the argument `name`.
+pub(crate) fn loop_kind(s: &str, name: &str) -> PyResult<LoopKind> {
+    s.parse().map_err(|e| bad(name, format!("{s:?}: {e}")))
 }
 
 fn apparatus_of(a: Option<&Bound<'_, PyAny>>) -> PyResult<Apparatus> {

@@ -8,6 +8,7 @@
 //! scales would agree.
 
 use crate::error::Result;
+use piezogrip_lti::search::{self, Scale, Steps};
 use piezogrip_lti::{
     Poly, StepInfoOptions, StepModel, Trace, TransferFunction, check_settles, default_grid,
     dominant_pair, locus_features, margins, stability_range,
@@ -1135,16 +1136,14 @@ fn last_pole(plant: &TransferFunction) -> Result<Vec<LastPole>> {
         let mut hit = None;
         for w in vals.windows(2) {
             if (w[0].1 - kc).signum() != (w[1].1 - kc).signum() {
-                let (mut a, mut b) = (w[0].0, w[1].0);
                 let fa = w[0].1 - kc;
-                for _ in 0..60 {
-                    let m = 0.5 * (a + b);
-                    match kc_at(m) {
-                        Some(k) if (k - kc).signum() == fa.signum() => a = m,
-                        _ => b = m,
-                    }
-                }
-                hit = Some(0.5 * (a + b));
+                hit = search::bisect(w[0].0, w[1].0, Scale::Linear, Steps::fixed(60), |m| {
+                    Ok::<_, piezogrip_lti::Error>(
+                        matches!(kc_at(m), Some(k) if (k - kc).signum() == fa.signum()),
+                    )
+                })
+                .ok()
+                .map(|br| br.mid(Scale::Linear));
                 break;
             }
         }
@@ -1294,21 +1293,16 @@ fn scales_needed(
     };
     let solve = |k: f64, target: f64| -> Option<f64> {
         // Overshoot grows with the loop gain up to the critical gain: bisect on the scale.
-        let mut lo = 0.05;
-        let mut hi = (printed_kc / k) * 0.999_999;
+        let (lo, hi) = (0.05, (printed_kc / k) * 0.999_999);
         let f = |c: f64| overshoot_at(c, k).map(|o| o - target);
         if !(f(lo)? < 0.0 && f(hi)? > 0.0) {
             return None;
         }
-        for _ in 0..80 {
-            let mid = 0.5 * (lo + hi);
-            match f(mid) {
-                Some(v) if v < 0.0 => lo = mid,
-                Some(_) => hi = mid,
-                None => hi = mid,
-            }
-        }
-        Some(0.5 * (lo + hi))
+        let br = search::bisect(lo, hi, Scale::Linear, Steps::fixed(80), |c| {
+            Ok::<_, piezogrip_lti::Error>(matches!(f(c), Some(v) if v < 0.0))
+        })
+        .ok()?;
+        Some(br.mid(Scale::Linear))
     };
     vec![
         ScaleNeeded {

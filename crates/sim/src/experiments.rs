@@ -23,6 +23,7 @@
 use crate::error::Result;
 use crate::scenarios::{self, ControllerChoice};
 use crate::summary::Summary;
+use piezogrip_lti::search::{self, Scale, Steps};
 use piezogrip_lti::{StepInfoOptions, stability_range, step_info};
 use piezogrip_plant::reference::THESIS_STEP;
 use piezogrip_plant::{Apparatus, PowerStageKind};
@@ -79,45 +80,34 @@ pub fn oscillates(app: &Apparatus, gain: f64, rate_gain: f64, t_end: f64) -> Res
 }
 
 /// The proportional loop's stability limit on the apparatus: bisects K between `lo` (settles)
-/// and `hi` (oscillates) `iterations` times, and returns the final bracket.
-pub fn critical_gain(
-    app: &Apparatus,
-    mut lo: f64,
-    mut hi: f64,
-    iterations: usize,
-) -> Result<(f64, f64)> {
-    for _ in 0..iterations {
-        let mid = 0.5 * (lo + hi);
-        if oscillates(app, mid, 0.0, 3.0)?.0 {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    Ok((lo, hi))
+/// and `hi` (oscillates) `iterations` times (at most [`search::MAX_ITERATIONS`]; the shared
+/// [`search::bisect`]), and returns the final bracket.
+pub fn critical_gain(app: &Apparatus, lo: f64, hi: f64, iterations: usize) -> Result<(f64, f64)> {
+    let br = search::bisect(lo, hi, Scale::Linear, Steps::fixed(iterations), |k| {
+        Ok::<_, crate::Error>(!oscillates(app, k, 0.0, 3.0)?.0)
+    })?;
+    Ok((br.inside, br.outside))
 }
 
 /// Test 2's best proportional response: bisects K between `lo` (monotonic) and `hi` (not)
 /// `iterations` times and returns the largest monotonic K found with its run's summary.
 pub fn largest_monotone_gain(
     app: &Apparatus,
-    mut lo: f64,
-    mut hi: f64,
+    lo: f64,
+    hi: f64,
     iterations: usize,
     t_end: f64,
 ) -> Result<(f64, Summary)> {
     let mut best = scenarios::force_step(app, FIG1, lo, 0.0, t_end, 1)?.summary;
-    for _ in 0..iterations {
-        let mid = 0.5 * (lo + hi);
-        let s = scenarios::force_step(app, FIG1, mid, 0.0, t_end, 1)?.summary;
-        if is_monotone(app, &s) {
-            lo = mid;
+    let br = search::bisect(lo, hi, Scale::Linear, Steps::fixed(iterations), |k| {
+        let s = scenarios::force_step(app, FIG1, k, 0.0, t_end, 1)?.summary;
+        let monotone = is_monotone(app, &s);
+        if monotone {
             best = s;
-        } else {
-            hi = mid;
         }
-    }
-    Ok((lo, best))
+        Ok::<_, crate::Error>(monotone)
+    })?;
+    Ok((br.inside, best))
 }
 
 /// Test 2's PD search: (K, ℓ, rise time to the setpoint) of the fastest monotonic Fig. 1 step

@@ -12,8 +12,8 @@ use crate::engine::{Run, RunSpec, simulate};
 use crate::error::{Error, Result};
 use crate::summary::{ForceRecord, StepMetrics, Summary};
 use crate::trace::Trace;
+use piezogrip_firmware::ControllerConfig;
 use piezogrip_firmware::units::Seconds;
-use piezogrip_firmware::{ControllerConfig, Law};
 use piezogrip_plant::reference::THESIS_STEP;
 use piezogrip_plant::{Apparatus, Initial, PowerStageKind, Reference};
 use piezogrip_thesis::LoopKind;
@@ -79,11 +79,13 @@ pub enum ControllerChoice {
     /// The analog PD of Fig. 1 or Fig. 23.
     Analog {
         /// Which figure.
+        #[serde(with = "piezogrip_thesis::loops::serde_law")]
         law: LoopKind,
     },
     /// The firmware's digital controller at `sample_period` (software in the loop).
     Firmware {
         /// Which figure's law.
+        #[serde(with = "piezogrip_thesis::loops::serde_law")]
         law: LoopKind,
         /// Sample period, s (a whole number of plant steps).
         sample_period: f64,
@@ -241,10 +243,7 @@ fn make_controller(
         ControllerChoice::Firmware { law, sample_period } => {
             let cfg = ControllerConfig {
                 sample_period: Seconds(sample_period as f32),
-                law: match law {
-                    LoopKind::Fig1 => Law::Fig1,
-                    LoopKind::Fig23 => Law::Fig23,
-                },
+                law,
                 gain: gain as f32,
                 rate_gain: rate_gain as f32,
                 allow_negative_rate_gain: rate_gain < 0.0,

@@ -14,23 +14,26 @@
 
 use piezogrip_lti::{Error, Poly, Result, TransferFunction};
 
-/// Which loop of the thesis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum LoopKind {
-    /// Figure 1: `u = K·(r − F − ℓ·Ḟ)`.
-    Fig1,
-    /// Figure 23: `u = K·(r − F) − ℓ·Ḟ`.
-    Fig23,
-}
+/// Which loop of the thesis: the firmware's [`Law`](piezogrip_firmware::Law), the workspace's
+/// one loop enum, under the name the host crates have always used.
+pub use piezogrip_firmware::Law as LoopKind;
 
-impl LoopKind {
-    /// `"fig1"` or `"fig23"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            LoopKind::Fig1 => "fig1",
-            LoopKind::Fig23 => "fig23",
-        }
+/// Serde for a [`LoopKind`] field, as its name (`"fig1"`, `"fig23"`): `#[serde(with =
+/// "piezogrip_thesis::loops::serde_law")]` (the firmware crate is `no_std` and serde-free). An
+/// unknown name is serde's "unknown variant …, expected `fig1` or `fig23`".
+pub mod serde_law {
+    use super::LoopKind;
+
+    /// Writes the law's name.
+    pub fn serialize<S: serde::Serializer>(law: &LoopKind, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(law.name())
+    }
+
+    /// Reads a law's name.
+    pub fn deserialize<'de, D: serde::Deserializer<'de>>(d: D) -> Result<LoopKind, D::Error> {
+        let name = <String as serde::Deserialize>::deserialize(d)?;
+        name.parse()
+            .map_err(|_| serde::de::Error::unknown_variant(&name, &LoopKind::NAMES))
     }
 }
 

@@ -154,10 +154,7 @@ pub fn step(a: StepArgs) -> Result<()> {
 fn describe_loop(fl: &ForceLoop) -> String {
     format!(
         "Loop {} with K = {}, ℓ = {}\nG(s) = {}\nR(s) = {}\n",
-        match fl.kind {
-            piezogrip_thesis::LoopKind::Fig1 => "Figure 1: u = K·(r − F − ℓ·R F)",
-            piezogrip_thesis::LoopKind::Fig23 => "Figure 23: u = K·(r − F) − ℓ·R F",
-        },
+        fl.kind.description(),
         fl.gain,
         fl.rate_gain,
         fl.plant,

@@ -54,9 +54,9 @@ pub struct LinearizeArgs {
     /// The full apparatus or its linear parts.
     #[arg(long, value_enum, default_value_t = PartsFlag::Full)]
     pub parts: PartsFlag,
-    /// Noise seed.
-    #[arg(long, value_name = "N", default_value_t = 0)]
-    pub seed: u64,
+    /// The noise seed.
+    #[command(flatten)]
+    pub noise: crate::args::SeedArgs,
     /// The apparatus.
     #[command(flatten)]
     pub apparatus: crate::args::ApparatusFileArgs,
@@ -159,10 +159,7 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
     let g = &l.gripper;
     let models = Some((g.model.plant.clone(), g.model.rate_sensor.clone()));
     let gains = Some(g.gains());
-    let law = Some(match g.controller.law {
-        piezogrip_gripper::controller::LawName::Fig1 => piezogrip_thesis::LoopKind::Fig1,
-        piezogrip_gripper::controller::LawName::Fig23 => piezogrip_thesis::LoopKind::Fig23,
-    });
+    let law = Some(g.controller.law);
     let rig = Some(Box::new(g.apparatus.clone()));
     match command {
         Command::Reproduce(a) => a.models.gripper = models,
@@ -323,7 +320,7 @@ pub fn linearize(a: LinearizeArgs) -> Result<()> {
             PartsFlag::Full => Parts::Full,
             PartsFlag::Linear => Parts::Linear,
         },
-        seed: a.seed,
+        seed: a.noise.seed,
     };
     let l = piezogrip_gripper::linearize::linearize(&apparatus, &o).map_err(|e| match e {
         piezogrip_gripper::linearize::Error::InvalidOption { .. } => {

@@ -41,14 +41,11 @@ pub fn run(a: PilArgs) -> Result<()> {
         scenario,
         sample_rate: rate,
         law: a.loop_kind.into(),
-        gain: opt("--gain", a.gain.or(a.loop_kind.default_gains.map(|g| g.0)))?,
-        rate_gain: opt(
-            "--rate-gain",
-            a.rate_gain.or(a.loop_kind.default_gains.map(|g| g.1)),
-        )?,
+        gain: opt("--gain", a.gains.or_gripper(a.loop_kind).0)?,
+        rate_gain: opt("--rate-gain", a.gains.or_gripper(a.loop_kind).1)?,
         t_end: opt("--t-end", a.t_end)?,
         target: finite("--target", a.target)?,
-        seed: a.seed,
+        seed: a.noise.seed,
     };
     let q = QemuOptions {
         image: a.image.clone().unwrap_or_else(default_image),
@@ -74,44 +71,17 @@ pub fn run(a: PilArgs) -> Result<()> {
             String::from_utf8(buf).map_err(crate::error::failure("trace is not UTF-8"))?
         }
         Format::Text => {
-            let s = &pil.run.summary;
-            let f = |v: Option<f64>, scale: f64, unit: &str| {
-                v.map_or("—".into(), |x| format!("{:.4} {unit}", x * scale))
-            };
-            let mut t = format!(
-                "Scenario {} — power stage {}, controller {}\n",
-                scenario.name(),
-                apparatus.power.kind.name(),
-                pil.run.controller
+            let mut t = crate::cmd::simulate::summary_text(
+                &format!(
+                    "Scenario {} — power stage {}, controller {}\n",
+                    scenario.name(),
+                    apparatus.power.kind.name(),
+                    pil.run.controller
+                ),
+                &pil.run.summary,
+                None,
+                pil.run.trace.len(),
             );
-            t.push_str(&format!("setpoint          {}\n", f(s.setpoint, 1.0, "N")));
-            t.push_str(&format!(
-                "peak force        {}\n",
-                f(Some(s.peak_force), 1.0, "N")
-            ));
-            t.push_str(&format!(
-                "final force       {}\n",
-                f(Some(s.final_force), 1.0, "N")
-            ));
-            t.push_str(&format!("overshoot         {}\n", f(s.overshoot, 1.0, "%")));
-            t.push_str(&format!(
-                "rise time         {}\n",
-                f(s.rise_time, 1e3, "ms")
-            ));
-            t.push_str(&format!(
-                "settling time     {}\n",
-                f(s.settling_time, 1e3, "ms")
-            ));
-            t.push_str(&format!("impacts           {}\n", s.impacts));
-            t.push_str(&format!("contact losses    {}\n", s.contact_losses));
-            t.push_str(&format!(
-                "max motor current {}\n",
-                f(Some(s.max_motor_current), 1.0, "A")
-            ));
-            t.push_str(&format!(
-                "{} trace rows (--format csv for the trace)\n",
-                pil.run.trace.len()
-            ));
             for tr in &pil.transitions {
                 t.push_str(&format!("  {:>8.4} s  {}\n", tr.time, tr.state));
             }

@@ -78,15 +78,12 @@ fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
             "--target",
             a.target.unwrap_or(piezogrip_thesis::STEP_FORCE.1),
         )?,
-        seed: a.seed,
+        seed: a.noise.seed,
         ..Default::default()
     };
-    opts.controller.law = match a.loop_kind.kind() {
-        piezogrip_thesis::LoopKind::Fig1 => piezogrip_firmware::Law::Fig1,
-        piezogrip_thesis::LoopKind::Fig23 => piezogrip_firmware::Law::Fig23,
-    };
+    opts.controller.law = a.loop_kind.kind();
     opts.controller = opts.controller.at_sample_period(Seconds((1.0 / hz) as f32));
-    let (k, l) = a.loop_kind.gains(a.gain, a.rate_gain);
+    let (k, l) = a.gains.resolve(a.loop_kind);
     opts.controller.gain = finite("--gain", k)? as f32;
     opts.controller.rate_gain = finite("--rate-gain", l)? as f32;
     if let Some(t) = a.t_end {
@@ -163,7 +160,7 @@ pub fn digital(a: DigitalArgs) -> Result<()> {
                 .and_then(|v| finite("--rates", v))
         })
         .collect::<Result<_>>()?;
-    let (gain, rate_gain) = a.loop_kind.gains(a.gain, a.rate_gain);
+    let (gain, rate_gain) = a.gains.resolve(a.loop_kind);
     let gain = finite("--gain", gain)?;
     let rate_gain = finite("--rate-gain", rate_gain)?;
     let s = piezogrip_sim::sil::digital_sweep(
@@ -172,7 +169,7 @@ pub fn digital(a: DigitalArgs) -> Result<()> {
         a.loop_kind.into(),
         gain,
         rate_gain,
-        a.seed,
+        a.noise.seed,
     )
     .map_err(sim_error)?;
     if let Some(path) = &a.plot.plot {
@@ -272,11 +269,11 @@ fn slip_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
             )));
         }
         // The pull rises from 0.8 s to the end of the run (1.8 s).
-        SlipOptions::pull(mass, mu, grip, rate, rate, detection, a.seed)
+        SlipOptions::pull(mass, mu, grip, rate, rate, detection, a.noise.seed)
     } else {
-        SlipOptions::lift(mass, mu, grip, detection, a.seed)
+        SlipOptions::lift(mass, mu, grip, detection, a.noise.seed)
     };
-    let (k, l) = a.loop_kind.gains(a.gain, a.rate_gain);
+    let (k, l) = a.gains.resolve(a.loop_kind);
     opts.controller.gain = finite("--gain", k)? as f32;
     opts.controller.rate_gain = finite("--rate-gain", l)? as f32;
     let run = run_slip(&apparatus, &opts, false).map_err(sim_error)?;
@@ -462,17 +459,14 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         (None, None) => None,
     };
     let options = ScenarioOptions {
-        gain: opt("--gain", a.gain.or(a.loop_kind.default_gains.map(|g| g.0)))?,
-        rate_gain: opt(
-            "--rate-gain",
-            a.rate_gain.or(a.loop_kind.default_gains.map(|g| g.1)),
-        )?,
+        gain: opt("--gain", a.gains.or_gripper(a.loop_kind).0)?,
+        rate_gain: opt("--rate-gain", a.gains.or_gripper(a.loop_kind).1)?,
         power_stage: a.power_stage.map(|p| match p {
             PowerStageFlag::Pwm => PowerStageKind::Pwm,
             PowerStageFlag::Linear => PowerStageKind::Linear,
         }),
         t_end: opt("--t-end", a.t_end)?,
-        seed: a.seed,
+        seed: a.noise.seed,
         voltage: opt("--volts", a.volts)?,
         gap: opt("--gap", a.gap)?,
         setpoint: opt("--setpoint", a.setpoint)?,
@@ -516,80 +510,94 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
                 .map_err(failure("cannot format the trace"))?;
             String::from_utf8(buf).map_err(failure("trace is not UTF-8"))?
         }
-        Format::Text => {
-            let s = &out.summary;
-            let f = |v: Option<f64>, scale: f64, unit: &str| {
-                v.map_or("—".into(), |x| format!("{:.4} {unit}", x * scale))
-            };
-            let mut t = format!(
+        Format::Text => summary_text(
+            &format!(
                 "Scenario {} — power stage {}, controller {}\n",
                 out.scenario, out.power_stage, out.controller
-            );
-            t.push_str(&format!("setpoint          {}\n", f(s.setpoint, 1.0, "N")));
-            t.push_str(&format!(
-                "peak force        {}\n",
-                f(Some(s.peak_force), 1.0, "N")
-            ));
-            let status = |s: &piezogrip_sim::Summary| -> Option<String> {
-                use piezogrip_sim::summary::Status;
-                match s.status {
-                    Status::Settled => None,
-                    Status::NoContact => Some("no contact (the force never exceeded 20 mN)".into()),
-                    Status::NotApplicable => Some("not applicable (no force step)".into()),
-                    Status::NotSettled => Some(match s.oscillation {
-                        Some(o) => {
-                            let kind = if o.growth > 1.1 {
-                                "growing oscillation"
-                            } else {
-                                "limit cycle"
-                            };
-                            let at = o
-                                .frequency
-                                .map_or(String::new(), |hz| format!(" at {hz:.1} Hz"));
-                            format!(
-                                "not settled ({kind} {:.2} N p-p{at}, mean {:.4} N, over the last {:.2} s)",
-                                o.peak_to_peak,
-                                o.mean,
-                                o.to - o.from
-                            )
-                        }
-                        None => "not settled".into(),
-                    }),
-                }
-            };
-            match status(s) {
-                None => t.push_str(&format!(
-                    "final force       {}\n",
-                    f(Some(s.final_force), 1.0, "N")
-                )),
-                Some(why) => t.push_str(&format!("final force       {why}\n")),
-            }
-            t.push_str(&format!("overshoot         {}\n", f(s.overshoot, 1.0, "%")));
-            t.push_str(&format!(
-                "rise time         {}\n",
-                f(s.rise_time, 1e3, "ms")
-            ));
-            t.push_str(&format!(
-                "settling time     {}\n",
-                f(s.settling_time, 1e3, "ms")
-            ));
-            t.push_str(&format!("impacts           {}\n", s.impacts));
-            t.push_str(&format!("contact losses    {}\n", s.contact_losses));
-            t.push_str(&format!(
-                "max motor current {}\n",
-                f(Some(s.max_motor_current), 1.0, "A")
-            ));
-            if let Some(dc) = &out.dc_curve {
-                t.push_str(&format!("dead zone         {:.3} V\n", dc.dead_zone));
-            }
-            t.push_str(&format!(
-                "{} trace rows (--format csv for the trace)\n",
-                out.trace.len()
-            ));
-            t
-        }
+            ),
+            &out.summary,
+            out.dc_curve.as_ref().map(|dc| dc.dead_zone),
+            out.trace.len(),
+        ),
     };
     Sink::new(a.output.out, a.output.force).emit(&text)
+}
+
+/// The text summary of a run, shared by `simulate` and `pil`: `header` (its first line), the
+/// summary's rows (a run that has not settled says so instead of a final force), the DC curve's
+/// dead zone (V) when there is one, and the trace's row count.
+pub(crate) fn summary_text(
+    header: &str,
+    s: &piezogrip_sim::Summary,
+    dead_zone: Option<f64>,
+    rows: usize,
+) -> String {
+    let f = |v: Option<f64>, scale: f64, unit: &str| {
+        v.map_or("—".into(), |x| format!("{:.4} {unit}", x * scale))
+    };
+    let mut t = header.to_string();
+    t.push_str(&format!("setpoint          {}\n", f(s.setpoint, 1.0, "N")));
+    t.push_str(&format!(
+        "peak force        {}\n",
+        f(Some(s.peak_force), 1.0, "N")
+    ));
+    let status = |s: &piezogrip_sim::Summary| -> Option<String> {
+        use piezogrip_sim::summary::Status;
+        match s.status {
+            Status::Settled => None,
+            Status::NoContact => Some("no contact (the force never exceeded 20 mN)".into()),
+            Status::NotApplicable => Some("not applicable (no force step)".into()),
+            Status::NotSettled => Some(match s.oscillation {
+                Some(o) => {
+                    let kind = if o.growth > 1.1 {
+                        "growing oscillation"
+                    } else {
+                        "limit cycle"
+                    };
+                    let at = o
+                        .frequency
+                        .map_or(String::new(), |hz| format!(" at {hz:.1} Hz"));
+                    format!(
+                        "not settled ({kind} {:.2} N p-p{at}, mean {:.4} N, over the last {:.2} s)",
+                        o.peak_to_peak,
+                        o.mean,
+                        o.to - o.from
+                    )
+                }
+                None => "not settled".into(),
+            }),
+        }
+    };
+    match status(s) {
+        None => t.push_str(&format!(
+            "final force       {}\n",
+            f(Some(s.final_force), 1.0, "N")
+        )),
+        Some(why) => t.push_str(&format!("final force       {why}\n")),
+    }
+    t.push_str(&format!("overshoot         {}\n", f(s.overshoot, 1.0, "%")));
+    t.push_str(&format!(
+        "rise time         {}\n",
+        f(s.rise_time, 1e3, "ms")
+    ));
+    t.push_str(&format!(
+        "settling time     {}\n",
+        f(s.settling_time, 1e3, "ms")
+    ));
+    t.push_str(&format!("impacts           {}\n", s.impacts));
+    t.push_str(&format!("contact losses    {}\n", s.contact_losses));
+    t.push_str(&format!(
+        "max motor current {}\n",
+        f(Some(s.max_motor_current), 1.0, "A")
+    ));
+    if let Some(dz) = dead_zone {
+        t.push_str(&format!("dead zone         {dz:.3} V\n"));
+    }
+    t.push_str(&format!(
+        "{} trace rows (--format csv for the trace)\n",
+        rows
+    ));
+    t
 }
 
 pub fn experiments(a: ExperimentsArgs) -> Result<()> {

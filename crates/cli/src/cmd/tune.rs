@@ -414,10 +414,7 @@ pub fn tune(a: TuneArgs) -> Result<()> {
     Sink::new(a.output.out.clone(), a.output.force).emit(&text)?;
     if let Some(path) = target {
         let (k, l) = (best.best.gain, best.best.rate_gain);
-        let law = match p.kind {
-            piezogrip_thesis::LoopKind::Fig1 => piezogrip_gripper::controller::LawName::Fig1,
-            piezogrip_thesis::LoopKind::Fig23 => piezogrip_gripper::controller::LawName::Fig23,
-        };
+        let law = p.kind;
         crate::cmd::gripper::write_into(&path, "the tuned law and gains into [controller]", |t| {
             piezogrip_gripper::write::set_gains(t, law, k, l, a.output.force)
         })?;

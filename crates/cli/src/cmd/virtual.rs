@@ -49,7 +49,7 @@ pub fn run(a: VirtualArgs) -> Result<()> {
             apparatus,
             pace,
             gap,
-            seed: a.seed,
+            seed: a.noise.seed,
             client_timeout: Duration::from_secs_f64(client_timeout),
             allow_remote: a.allow_remote,
             log: true,
