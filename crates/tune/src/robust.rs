@@ -15,6 +15,7 @@ use crate::error::{Error, Result};
 use crate::eval::Metrics;
 use crate::problem::Problem;
 use crate::search::Evaluator;
+use piezogrip_lti::search::{self, Scale, Steps};
 use piezogrip_lti::{C64, TransferFunction};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -229,18 +230,17 @@ impl<E: Evaluator> Ctx<'_, E> {
         if !ok_hi {
             return None;
         }
-        let (mut bad, mut good) = (lo, hi);
-        for _ in 0..steps {
-            let mid = 0.5 * (bad + good);
-            let (ok, ms) = self.ok(k, mid);
+        // The shared bisection, from `hi` (meets it) toward `lo` (does not).
+        let steps = Steps::fixed(steps.min(search::MAX_ITERATIONS));
+        let br = search::bisect(hi, lo, Scale::Linear, steps, |l| {
+            let (ok, ms) = self.ok(k, l);
             if ok {
-                good = mid;
                 ms_hi = ms;
-            } else {
-                bad = mid;
             }
-        }
-        Some((good, ms_hi))
+            Ok::<_, piezogrip_lti::Error>(ok)
+        })
+        .ok()?;
+        Some((br.inside, ms_hi))
     }
 }
 
@@ -326,43 +326,30 @@ pub fn tune_robust_over<E: Evaluator, N: Evaluator>(
         });
     };
     if ks.len() > 1 {
-        // Golden section along the robust edge, each step re-bisecting a window around the last
-        // edge point.
+        // Golden section along the robust edge (the shared search), each evaluation re-bisecting
+        // a window around the last edge point.
         let window = 0.15 * (l1 - l0).max(1e-9);
-        let r = 0.5 * (5f64.sqrt() - 1.0);
-        let (mut a, mut b) = (
+        let (a, b) = (
             ks[best_i.saturating_sub(1)],
             ks[(best_i + 1).min(ks.len() - 1)],
         );
         let mut anchor = top.1;
-        let f = |k: f64, anchor: &mut f64| -> Option<(f64, f64, Vec<Metrics>, f64)> {
-            let lo = (*anchor - window).max(l0);
-            let hi = (*anchor + window).min(l1);
-            let e = ctx
+        let _ = search::golden(a, b, Scale::Linear, Steps::fixed(7), |k| {
+            let lo = (anchor - window).max(l0);
+            let hi = (anchor + window).min(l1);
+            let Some(e) = ctx
                 .edge(k, lo, hi, 8)
-                .or_else(|| ctx.edge(k, l0, l1, BISECT))?;
-            *anchor = e.0;
+                .or_else(|| ctx.edge(k, l0, l1, BISECT))
+            else {
+                return Ok::<_, piezogrip_lti::Error>(f64::INFINITY);
+            };
+            anchor = e.0;
             let s = ctx.score(&e.1);
-            Some((k, e.0, e.1, s))
-        };
-        for _ in 0..7 {
-            let c = b - r * (b - a);
-            let d = a + r * (b - a);
-            let fc = f(c, &mut anchor);
-            let fd = f(d, &mut anchor);
-            let sc = fc.as_ref().map_or(f64::INFINITY, |x| x.3);
-            let sd = fd.as_ref().map_or(f64::INFINITY, |x| x.3);
-            for cand in [fc, fd].into_iter().flatten() {
-                if cand.3 < top.3 {
-                    top = cand;
-                }
+            if s < top.3 {
+                top = (k, e.0, e.1, s);
             }
-            if sc <= sd {
-                b = d;
-            } else {
-                a = c;
-            }
-        }
+            Ok(s)
+        });
     }
     let (k, l, ms, _) = top;
     Ok(RobustOutcome {
