@@ -431,6 +431,8 @@ pub struct SlipContact {
     texture: [f64; 2],
     texture_from: [f64; 2],
     texture_now: [f64; 2],
+    /// The distance slid (`slid`) for which `texture_now` was computed, m.
+    texture_at: [f64; 2],
     asperity: [i64; 2],
     slid: [f64; 2],
     dropped: bool,
@@ -462,6 +464,7 @@ impl SlipContact {
             texture: [0.0; 2],
             texture_from: [0.0; 2],
             texture_now: [0.0; 2],
+            texture_at: [0.0; 2],
             asperity: [0; 2],
             slid: [0.0; 2],
             dropped: false,
@@ -478,6 +481,16 @@ impl SlipContact {
     /// The readings of the last step.
     pub fn readings(&self) -> &SlipReadings {
         &self.last
+    }
+
+    /// The sliding friction coefficient of `pad` at `speed` (m/s): the Stribeck curve (computed
+    /// into `mu_slide` on first use in a step) times the pad's texture.
+    #[inline]
+    fn kinetic(&self, mu_slide: &mut f64, speed: f64, pad: usize) -> f64 {
+        if mu_slide.is_nan() {
+            *mu_slide = self.p.stribeck(speed);
+        }
+        *mu_slide * (1.0 + self.texture_now[pad])
     }
 
     /// Advances by `dt` (s) at time `time` (s, the end of the step) with grip force
@@ -501,10 +514,14 @@ impl SlipContact {
         let mut pad_force = [0.0; 2];
         let mut sliding = [0u8; 2];
         let speed = v.abs();
-        let mu_slide = p.stribeck(speed);
+        // The Stribeck friction (an `exp`) is only needed when an element slides or breaks
+        // loose: computed on first use, so a stuck grip does not pay for it.
+        let mut mu_slide = f64::NAN;
         let (mu_s, restick) = (p.static_friction, p.restick_velocity);
         for pad in 0..2 {
-            if !self.dropped {
+            // The texture depends only on the distance slid: recomputed when it has changed.
+            if !self.dropped && self.slid[pad] != self.texture_at[pad] {
+                self.texture_at[pad] = self.slid[pad];
                 // Texture: a fresh relative roughness per asperity slid over, interpolated
                 // linearly across the asperity (the friction changes at the rate v/λ, without
                 // jumps).
@@ -520,7 +537,27 @@ impl SlipContact {
                 self.texture_now[pad] =
                     self.texture_from[pad] + (self.texture[pad] - self.texture_from[pad]) * w;
             }
-            let mu_k = mu_slide * (1.0 + self.texture_now[pad]);
+            // Fast path: every element of the pad stuck at the start of the step (the common
+            // case of a firmly held object) and none breaking loose now. The spring forces are
+            // those of the general loop below, summed in the same order (the same bits); only
+            // the branches are gone.
+            if !self.dropped && self.last.sliding[pad] == 0 {
+                let cv = self.c_e * v;
+                let mut f = [0.0; MAX_ELEMENTS];
+                let mut breaks = false;
+                for i in 0..self.n {
+                    f[i] = self.k_e * (z - self.anchor[pad][i]) + cv;
+                    breaks |= f[i].abs() > mu_s * (normal * self.w[i]);
+                }
+                if !breaks {
+                    for &f in &f[..self.n] {
+                        pad_force[pad] += f;
+                        total += f;
+                    }
+                    continue;
+                }
+            }
+            let mut mu_k = f64::NAN;
             let mut any_slid = false;
             for i in 0..self.n {
                 let ni = normal * self.w[i];
@@ -532,6 +569,9 @@ impl SlipContact {
                         self.stuck[pad][i] = false;
                         let d = if v != 0.0 { v.signum() } else { f.signum() };
                         self.dir[pad][i] = d;
+                        if mu_k.is_nan() {
+                            mu_k = self.kinetic(&mut mu_slide, speed, pad);
+                        }
                         let f = mu_k * ni * d;
                         self.anchor[pad][i] = z - f / self.k_e;
                         f
@@ -545,6 +585,9 @@ impl SlipContact {
                         self.stuck[pad][i] = true;
                         self.k_e * (z - self.anchor[pad][i])
                     } else {
+                        if mu_k.is_nan() {
+                            mu_k = self.kinetic(&mut mu_slide, speed, pad);
+                        }
                         let f = mu_k * ni * d;
                         self.anchor[pad][i] = z - f / self.k_e;
                         f

@@ -373,9 +373,19 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
     let mut sample = Default::default();
     let mut film_last = plant.last_readings().rate_signal;
     let (mut lift_time, mut place_time) = (None, None);
+    // Phases of the three clocks (a step is due at phase 0): counters, not a division per step.
+    let (mut ctl_phase, mut det_phase, mut record_phase) = (0u64, 0u64, 0u64);
+    let tick = |phase: &mut u64, every: u64| {
+        let due = *phase == 0;
+        *phase += 1;
+        if *phase == every {
+            *phase = 0;
+        }
+        due
+    };
     for k in 0..steps {
         let t = k as f64 * dt;
-        if k.is_multiple_of(ctl_every) {
+        if tick(&mut ctl_phase, ctl_every) {
             // Host commands at the controller's rate.
             if !lifted_once && t >= opts.lift_at && grasp.lift() {
                 lifted_once = true;
@@ -467,7 +477,7 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
             held_since = None;
         }
         // The detector at its own rate.
-        if k.is_multiple_of(det_every) {
+        if tick(&mut det_phase, det_every) {
             let blank = since_edge < blank_steps;
             let setpoint = grasp.controller().setpoint_target().0;
             let x = film as f32;
@@ -491,7 +501,7 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
                 }
             }
         }
-        if record && k.is_multiple_of(record_every) {
+        if tick(&mut record_phase, record_every) && record {
             rows.push(SlipRow {
                 time,
                 force: r.force,
