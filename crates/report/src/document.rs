@@ -372,6 +372,9 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
             figures: take(&rendered, &["fit_plant"]),
         });
     }
+    if let Some(app) = &opts.apparatus {
+        sections.push(crate::slip::section(app)?);
+    }
     Ok(report(
         "piezogrip — the PVDF rate-feedback gripper thesis, recomputed",
         &[

@@ -14,6 +14,7 @@ pub mod document;
 pub mod error;
 pub mod html;
 pub mod linear;
+pub mod slip;
 
 pub use document::document;
 pub use error::{Error, Result};
