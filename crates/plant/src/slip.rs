@@ -545,9 +545,10 @@ impl SlipContact {
                 let cv = self.c_e * v;
                 let mut f = [0.0; MAX_ELEMENTS];
                 let mut breaks = false;
-                for i in 0..self.n {
-                    f[i] = self.k_e * (z - self.anchor[pad][i]) + cv;
-                    breaks |= f[i].abs() > mu_s * (normal * self.w[i]);
+                let elements = f.iter_mut().zip(&self.anchor[pad]).zip(&self.w);
+                for ((f, anchor), w) in elements.take(self.n) {
+                    *f = self.k_e * (z - anchor) + cv;
+                    breaks |= f.abs() > mu_s * (normal * w);
                 }
                 if !breaks {
                     for &f in &f[..self.n] {
