@@ -170,7 +170,7 @@ pub fn section_from(e: &SlipEvidence) -> Section {
             f.runs, f.quiet.0
         ),
         format!(
-            "Reflex off: {} of {} runs slipped grossly and {} were dropped. The detector (threshold 40) found gross slip after a median {} (worst {}, {} runs detected); the issue asks ≤ 20 ms median and ≤ 40 ms worst.",
+            "Reflex off: {} of {} runs slipped grossly and {} were dropped. The detector (threshold 40) detected slip a median {} from the onset of gross slip (worst {}, {} runs detected; negative: during incipient slip, before gross slip began); the issue asks ≤ 20 ms median and ≤ 40 ms worst.",
             f.gross_without,
             f.runs,
             f.dropped_without,
