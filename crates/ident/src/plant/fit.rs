@@ -292,8 +292,8 @@ pub(crate) fn lsq(
         .minimize(problem);
     if !problem.valid {
         return Err(Error::Solver(format!(
-            "the solver ended on an invalid model ({:?})",
-            report.termination
+            "the solver ended on an invalid model ({})",
+            crate::solver::termination_text(&report.termination)
         )));
     }
     use levenberg_marquardt::TerminationReason as T;
@@ -302,7 +302,9 @@ pub(crate) fn lsq(
         report.termination,
         T::User(_) | T::Numerical(_) | T::NoParameters | T::NoResiduals | T::WrongDimensions(_)
     ) {
-        return Err(Error::Solver(format!("{:?}", report.termination)));
+        return Err(Error::Solver(crate::solver::termination_text(
+            &report.termination,
+        )));
     }
     let offsets: Vec<f64> = (0..nrec).map(|r| problem.offset(r)).collect();
     let jac = problem
@@ -315,7 +317,7 @@ pub(crate) fn lsq(
     let (model, std) = natural(&problem, covariance(&jac, ssr));
     let solver = SolverInfo {
         evaluations: report.number_of_evaluations,
-        termination: format!("{:?}", report.termination),
+        termination: crate::solver::termination_text(&report.termination),
         converged,
     };
     Ok(LsqOutcome {

@@ -48,7 +48,7 @@ pub struct RecordFit {
 pub struct SolverInfo {
     /// Residual evaluations.
     pub evaluations: usize,
-    /// The termination reason, as the solver names it.
+    /// Why the solver stopped, in words.
     pub termination: String,
     /// Whether a convergence test passed.
     pub converged: bool,
