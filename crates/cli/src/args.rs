@@ -143,6 +143,9 @@ pub struct DashboardArgs {
     /// Port on 127.0.0.1 (0 picks a free one).
     #[arg(long, default_value_t = 8470)]
     pub port: u16,
+    /// The --gripper file's gripper, set before the command runs (default the thesis's).
+    #[arg(skip)]
+    pub gripper: Option<Box<piezogrip_dashboard::Served>>,
 }
 
 /// The controller of a simulation.
@@ -231,14 +234,14 @@ pub struct SimulateArgs {
     /// Controller (default analog; the grasp always runs the firmware).
     #[arg(long, value_enum)]
     pub controller: Option<ControllerFlag>,
-    /// Sample rate of the digital controller (Hz).
-    #[arg(
-        long,
-        value_name = "HZ",
-        default_value_t = 1000.0,
-        allow_hyphen_values = true
-    )]
-    pub sample_rate: f64,
+    /// Sample rate of the digital controller (Hz). Default: the gripper's [controller]
+    /// sample_rate (1000 for the thesis's).
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
+    pub sample_rate: Option<f64>,
+    /// The --gripper file's firmware configuration ([controller]: sample rate, filters,
+    /// grasp settings), set before the command runs.
+    #[arg(skip)]
+    pub firmware: Option<(f64, Box<piezogrip_firmware::GraspConfig>)>,
     /// The apparatus.
     #[command(flatten)]
     pub apparatus: ApparatusFileArgs,
@@ -366,15 +369,20 @@ pub struct ExperimentsArgs {
 /// `apparatus`.
 #[derive(Debug, Args)]
 pub struct ApparatusArgs {
-    /// Check this apparatus file instead of writing the default one.
+    /// Check this apparatus file instead of writing the apparatus; without a value, the
+    /// --gripper file's [apparatus].
     #[arg(long, value_name = "FILE")]
-    pub check: Option<PathBuf>,
-    /// Write the default apparatus here (atomically) instead of standard output.
+    pub check: Option<Option<PathBuf>>,
+    /// Write the apparatus (the --gripper file's [apparatus], else the Rhino XR-1) here
+    /// (atomically) instead of standard output.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Replace `--out` if it exists.
     #[arg(long)]
     pub force: bool,
+    /// The --gripper file and its apparatus, set before the command runs.
+    #[arg(skip)]
+    pub gripper: Option<(PathBuf, Box<piezogrip_plant::Apparatus>)>,
 }
 
 /// `identify` subcommands.
@@ -505,6 +513,10 @@ pub struct IdentifySensorArgs {
     /// Include the data/model/residual series in the JSON.
     #[arg(long)]
     pub series: bool,
+    /// Write the fitted R(s), its standard errors and provenance into a gripper file's [model]
+    /// (the plant there is kept).
+    #[command(flatten)]
+    pub write: crate::cmd::gripper::WriteArgs,
     /// Output.
     #[command(flatten)]
     pub output: OutputArgs,
@@ -528,6 +540,9 @@ pub struct FiguresArgs {
     /// Replace existing files.
     #[arg(long)]
     pub force: bool,
+    /// The --gripper file's name and apparatus, set before the command runs.
+    #[arg(skip)]
+    pub gripper: Option<(String, Box<piezogrip_plant::Apparatus>)>,
 }
 
 /// `report`.
@@ -542,6 +557,9 @@ pub struct ReportArgs {
     /// Replace an existing report.
     #[arg(long)]
     pub force: bool,
+    /// The --gripper file's name and apparatus, set before the command runs.
+    #[arg(skip)]
+    pub gripper: Option<(String, Box<piezogrip_plant::Apparatus>)>,
 }
 
 /// The `--plot FILE.svg|FILE.png` flag.

@@ -151,7 +151,8 @@ fn gripper_file_sets_every_commands_defaults() {
     assert_eq!(s["summary"], f["summary"]);
 }
 
-/// The law is [controller]'s too; a command that cannot read a gripper file refuses one.
+/// The law is [controller]'s too; a `device` command that talks to a connected gripper refuses
+/// the file (every other command reads it: tests/gripper_commands.rs).
 #[test]
 fn law_comes_from_the_file_and_unused_files_are_refused() {
     let d = tempfile::tempdir().unwrap();
@@ -170,9 +171,6 @@ fn law_comes_from_the_file_and_unused_files_are_refused() {
         json(&["step", "--gripper", g, "--loop", "fig1", "--format", "json"]),
         json(&["step", "--format", "json"])
     );
-    let (code, err) = fails(&["dashboard", "--gripper", g]);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("dashboard"), "{err}");
     // A connected gripper carries its own configuration: the file is refused, not ignored
     // (refused before any connection is tried).
     let (code, err) = fails(&[

@@ -47,9 +47,10 @@
 //!
 //! ## Endpoints
 //!
-//! Every loop endpoint takes `gain` (K, (0, 100000], default 300), `rate_gain` (ℓ,
-//! [−10000, 10000], default 25), `loop` (`fig1` | `fig23`, default `fig1`), `plant` and
-//! `rate_sensor` (expressions in `s`, defaults [`piezogrip_thesis::PLANT_EXPR`] and
+//! Every loop endpoint takes `gain` (K, (0, 100000]), `rate_gain` (ℓ, [−10000, 10000]), `loop`
+//! (`fig1` | `fig23`), `plant` and `rate_sensor` (expressions in `s`); each defaults to the
+//! served gripper's ([`Served`]: a gripper file's `[model]` and `[controller]`, or the thesis's
+//! K = 300, ℓ = 25, `fig1`, [`piezogrip_thesis::PLANT_EXPR`] and
 //! [`piezogrip_thesis::RATE_SENSOR_EXPR`]). Times are in s, frequencies in rad/s, poles as
 //! `re` (1/s) and `im` (rad/s). JSON numbers that are infinite (a margin without a crossover) are
 //! written `null`.
@@ -65,6 +66,7 @@
 //! | `GET /api/simulate` | `scenario` (`force-step` \| `impact` \| `open-loop-step` \| `dc-response`, default `force-step`), `gain`, `rate_gain`, `loop`, `controller` (`analog` \| `firmware`), `sample_rate` Hz [100, 50000] (firmware; default 1000), `t_end` (0, 10] s (`dc-response`: dwell per level, (0, 0.5]), `seed`, `volts` [−15, 15] V (open-loop-step; the CLI's `--volts`), `gap` (0, 0.05] m (impact) | `{scenario, power_stage, controller, step_time, first_contact_time, summary: {setpoint, peak_force, overshoot, rise_time, rise_time_to_setpoint, max_dip, settling_time, final_force, impacts, contact_losses, max_motor_current, status (`settled` | `not_settled` | `no_contact` | `not_applicable`), settled, oscillation: {from, to, mean, min, max, peak_to_peak, frequency, growth} | null}, dc_curve, trace_rows, options}`; 422 `diverged` |
 //! | `GET /api/simulate.svg` | as `/api/simulate` | force, drive voltage and motor current against time |
 //! | `GET /api/tune` | `loop`, `plant`, `rate_sensor`, `gain_min`, `gain_max` (default 50, 1200), `rate_gain_min`, `rate_gain_max` (default 0, 80), `max_overshoot` % [0, 100] (default 0), `monotonic` bool, `objective` (`rise_time` \| `settling_time` \| `iae`) | `{best: {gain, rate_gain, rise_time, settling_time, overshoot, iae, monotonic, …}, constraints: [{name, value, limit, active}], evaluations, bounds}`; 422 `infeasible` with the closest point |
+//! | `GET /api/gripper` | | the gripper served (`piezogrip --gripper FILE dashboard`, default the thesis's): `{name, file, model_source, plant, plant_poles, plant_zeros, rate_sensor, rate_sensor_poles, rate_sensor_zeros, loop, gain, rate_gain, sample_rate, apparatus}`, roots as `[re, im]`; its values are every other endpoint's defaults |
 //! | `GET /api/openapi.json` | | this table as an OpenAPI 3.1 document: every route, parameter (type, unit, range, default, the CLI's flag) and response |
 //! | `GET /api/reproduce` | | `{reproduction: <piezogrip_reproduce::Reproduction>, rows: [{id, source, quantity, thesis, model, verdict, note}]}` with display strings in `rows` |
 //!
@@ -77,10 +79,12 @@
 mod api;
 pub mod budget;
 pub mod error;
+pub mod gripper;
 pub mod params;
 
 pub use budget::Limits;
 pub use error::{Error, Result};
+pub use gripper::Served;
 
 use axum::Router;
 use axum::extract::Request;
@@ -105,12 +109,26 @@ pub fn app() -> Router {
 
 /// [`app`] with another request budget and deadline (tests, and a user on a slow machine).
 pub fn app_with(limits: Limits) -> Router {
+    app_for(Served::rhino_xr1(), limits)
+}
+
+/// The dashboard of `served` (a gripper file's, built by the binary): its name in the page's
+/// header and `/api/gripper`, its model, gains, sample rate and apparatus as every parameter's
+/// default. The caller checks it with [`Served::validate`] first.
+pub fn app_for(served: Served, limits: Limits) -> Router {
+    let html = std::sync::Arc::new(index_html(&served));
     // The page's routes are `PAGES`, in this order.
     Router::new()
-        .route(PAGES[0], get(index))
+        .route(
+            PAGES[0],
+            get(move || {
+                let html = html.clone();
+                async move { page_owned("text/html; charset=utf-8", html.as_str().to_owned()) }
+            }),
+        )
         .route(PAGES[1], get(app_js))
         .route(PAGES[2], get(style_css))
-        .nest("/api", api::router(limits))
+        .nest("/api", api::router(limits, std::sync::Arc::new(served)))
         .layer(middleware::from_fn(local_only))
 }
 
@@ -125,6 +143,12 @@ pub fn routes() -> Vec<&'static str> {
 /// Serves [`app`] on `127.0.0.1:port` (port 0 picks a free one) until Ctrl-C, printing the URL
 /// first.
 pub async fn serve(port: u16) -> Result<()> {
+    serve_gripper(port, Served::rhino_xr1()).await
+}
+
+/// [`serve`] for `served` (checked with [`Served::validate`] first).
+pub async fn serve_gripper(port: u16, served: Served) -> Result<()> {
+    served.validate()?;
     let addr = SocketAddr::from((Ipv4Addr::LOCALHOST, port));
     let listener = tokio::net::TcpListener::bind(addr)
         .await
@@ -141,15 +165,24 @@ pub async fn serve(port: u16) -> Result<()> {
     {
         use std::io::Write;
         let mut out = std::io::stdout().lock();
-        let _ = writeln!(out, "piezogrip dashboard: http://{bound}/ (Ctrl-C to stop)");
+        let _ = writeln!(
+            out,
+            "piezogrip dashboard for {}: http://{bound}/ (Ctrl-C to stop)",
+            served.name
+        );
         let _ = out.flush();
     }
-    serve_on(listener, app(), Connections::default(), async {
-        // If the signal handler cannot be installed, serve until killed.
-        if tokio::signal::ctrl_c().await.is_err() {
-            std::future::pending::<()>().await;
-        }
-    })
+    serve_on(
+        listener,
+        app_for(served, Limits::default()),
+        Connections::default(),
+        async {
+            // If the signal handler cannot be installed, serve until killed.
+            if tokio::signal::ctrl_c().await.is_err() {
+                std::future::pending::<()>().await;
+            }
+        },
+    )
     .await
 }
 
@@ -321,27 +354,47 @@ fn page(content_type: &'static str, body: &'static str) -> Response {
         .into_response()
 }
 
-/// The page, with the thesis's default expressions filled in.
-async fn index() -> Response {
-    static HTML: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    let html = HTML.get_or_init(|| {
-        INDEX_HTML
-            .replace("{{PLANT_EXPR}}", &escape(piezogrip_thesis::PLANT_EXPR))
-            .replace(
-                "{{RATE_SENSOR_EXPR}}",
-                &escape(piezogrip_thesis::RATE_SENSOR_EXPR),
-            )
-            .replace("{{VERSION}}", env!("CARGO_PKG_VERSION"))
-    });
-    page("text/html; charset=utf-8", html.as_str())
+/// The page, with the served gripper's name, model and defaults filled in.
+fn index_html(served: &Served) -> String {
+    let fig1 = served.law == piezogrip_thesis::LoopKind::Fig1;
+    INDEX_HTML
+        .replace("{{GRIPPER_HEADER}}", &served.header_html())
+        .replace("{{GRIPPER_NAME}}", &escape(&served.name))
+        .replace("{{PLANT_EXPR}}", &escape(&served.plant))
+        .replace("{{RATE_SENSOR_EXPR}}", &escape(&served.rate_sensor))
+        .replace("{{GAIN}}", &served.gain.to_string())
+        .replace("{{RATE_GAIN}}", &served.rate_gain.to_string())
+        .replace("{{FIG1_CHECKED}}", if fig1 { " checked" } else { "" })
+        .replace("{{FIG23_CHECKED}}", if fig1 { "" } else { " checked" })
+        .replace(
+            "{{MODELS_RESET}}",
+            if served.file.is_none() {
+                "Reset to eq. (3) and (4)"
+            } else {
+                "Reset to the gripper's G(s) and R(s)"
+            },
+        )
+        .replace("{{SAMPLE_RATE}}", &served.sample_rate.to_string())
+        .replace("{{VERSION}}", env!("CARGO_PKG_VERSION"))
 }
 
 /// Escapes text for an HTML attribute or element.
-fn escape(text: &str) -> String {
+pub(crate) fn escape(text: &str) -> String {
     text.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
+}
+
+fn page_owned(content_type: &'static str, body: String) -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, content_type),
+            (header::CONTENT_SECURITY_POLICY, CSP),
+        ],
+        body,
+    )
+        .into_response()
 }
 
 async fn app_js() -> Response {

@@ -9,7 +9,7 @@
 
 use crate::error::{Error, Result};
 use piezogrip_lti::TransferFunction;
-use piezogrip_thesis::{ForceLoop, LoopKind, PLANT_EXPR, RATE_SENSOR_EXPR};
+use piezogrip_thesis::{ForceLoop, LoopKind};
 
 /// Longest expression accepted for `plant` or `rate_sensor`, in characters.
 pub const MAX_EXPRESSION_CHARS: usize = 400;
@@ -60,6 +60,8 @@ pub const RATE_GAIN: Bounds = Bounds {
 #[derive(Debug, Default)]
 pub struct Params {
     pairs: Vec<(String, String)>,
+    /// The defaults; `None` is the thesis's gripper.
+    served: Option<std::sync::Arc<crate::gripper::Served>>,
 }
 
 impl Params {
@@ -90,7 +92,24 @@ impl Params {
                 ));
             }
         }
-        Ok(Self { pairs })
+        Ok(Self {
+            pairs,
+            served: None,
+        })
+    }
+
+    /// The same parameters with `served`'s defaults (K, ℓ, loop, G(s), R(s), sample rate).
+    pub fn with_served(mut self, served: std::sync::Arc<crate::gripper::Served>) -> Self {
+        self.served = Some(served);
+        self
+    }
+
+    /// The gripper whose defaults apply: the one served, else the thesis's.
+    pub fn served(&self) -> &crate::gripper::Served {
+        match self.served.as_deref() {
+            Some(s) => s,
+            None => crate::gripper::Served::thesis(),
+        }
     }
 
     /// The raw value, if given.
@@ -207,18 +226,19 @@ impl Params {
         }
     }
 
-    /// `loop=fig1|fig23`, default `fig1`.
+    /// `loop=fig1|fig23`, default the served gripper's (`fig1` for the thesis's).
     pub fn loop_kind(&self) -> Result<LoopKind> {
         self.choice(
             "loop",
-            LoopKind::Fig1,
+            self.served().law,
             &[("fig1", LoopKind::Fig1), ("fig23", LoopKind::Fig23)],
         )
     }
 
-    /// `plant` and `rate_sensor`, defaults eq. (3) and eq. (4).
+    /// `plant` and `rate_sensor`; defaults the served gripper's G(s) and R(s) (for the thesis's,
+    /// eq. (3) and eq. (4)).
     pub fn models(&self) -> Result<(TransferFunction, TransferFunction)> {
-        let plant = expression("plant", self.raw("plant").unwrap_or(PLANT_EXPR))?;
+        let plant = expression("plant", self.raw("plant").unwrap_or(&self.served().plant))?;
         if plant.num().is_zero() {
             return Err(Error::bad(
                 "plant",
@@ -229,16 +249,18 @@ impl Params {
         }
         let rate = expression(
             "rate_sensor",
-            self.raw("rate_sensor").unwrap_or(RATE_SENSOR_EXPR),
+            self.raw("rate_sensor")
+                .unwrap_or(&self.served().rate_sensor),
         )?;
         Ok((plant, rate))
     }
 
     /// The loop the parameters `gain`, `rate_gain`, `loop`, `plant` and `rate_sensor` describe
-    /// (defaults K = 300, ℓ = 25, Figure 1, eq. (3), eq. (4): §4.1 Test 1).
+    /// (defaults: the served gripper's; for the thesis's K = 300, ℓ = 25, Figure 1, eq. (3),
+    /// eq. (4): §4.1 Test 1).
     pub fn force_loop(&self) -> Result<ForceLoop> {
-        let gain = self.gain("gain", Some(DEFAULT_GAIN))?;
-        let rate_gain = self.number("rate_gain", Some(DEFAULT_RATE_GAIN), &RATE_GAIN)?;
+        let gain = self.gain("gain", Some(self.served().gain))?;
+        let rate_gain = self.number("rate_gain", Some(self.served().rate_gain), &RATE_GAIN)?;
         let kind = self.loop_kind()?;
         let (plant, rate_sensor) = self.models()?;
         Ok(ForceLoop {
@@ -350,8 +372,8 @@ mod tests {
         assert_eq!(nested_power("((s+1)^2)^3"), Some(9));
         assert_eq!(nested_power("(s^2 + 1) ^ 2"), Some(10));
         assert_eq!(nested_power("(s+1)^2*(s+2)^3/(s^(2))"), None);
-        assert_eq!(nested_power(PLANT_EXPR), None);
-        assert_eq!(nested_power(RATE_SENSOR_EXPR), None);
+        assert_eq!(nested_power(piezogrip_thesis::PLANT_EXPR), None);
+        assert_eq!(nested_power(piezogrip_thesis::RATE_SENSOR_EXPR), None);
     }
 
     #[test]

@@ -199,7 +199,8 @@ async fn host_checks_are_case_insensitive_complete_and_required() {
 async fn unknown_api_path_is_a_json_404() {
     let r = get("/api/nope").await;
     let v = check_error(&r, StatusCode::NOT_FOUND, "not_found", None);
-    assert!(v["endpoints"].as_array().is_some_and(|e| e.len() == 10));
+    // Ten endpoints and `/api/gripper` (issue 11: the gripper served).
+    assert!(v["endpoints"].as_array().is_some_and(|e| e.len() == 11));
 }
 
 // ------------------------------------------------------------------------------------ step

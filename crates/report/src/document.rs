@@ -37,7 +37,7 @@ fn missing(unavailable: &[Unavailable], names: &[&str]) -> Vec<String> {
 }
 
 /// The models in words: the plant's type and relative degree, the sensor's form.
-fn models_paragraphs(opts: &FigureOptions, r: &Reproduction) -> Vec<String> {
+fn models_paragraphs(opts: &FigureOptions) -> Vec<String> {
     let (g, rs) = (&opts.plant, &opts.rate_sensor);
     let label = |printed: bool, eq: &str| {
         if printed {
@@ -70,9 +70,9 @@ fn models_paragraphs(opts: &FigureOptions, r: &Reproduction) -> Vec<String> {
     vec![
         format!(
             "G(s) = {} ({}); R(s) = {} ({}).",
-            r.plant,
+            g,
             label(*g == piezogrip_thesis::plant(), "3"),
-            r.rate_sensor,
+            rs,
             label(*rs == piezogrip_thesis::rate_sensor(), "4")
         ),
         format!(
@@ -232,7 +232,9 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
         },
         || crate::figure_set(opts, progress),
     );
-    let r = r?;
+    // The thesis comparison is one section: a gripper it cannot be computed for (no stable
+    // loop at the thesis's test gains, say) gets the reason there, and the rest of the report.
+    let r = r.map_err(|e| e.to_string());
     let figs = figs?;
     let sim = &figs.apparatus;
     // A figure that cannot be drawn (no finite data for this model) is not available, as one
@@ -256,7 +258,7 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
             title: "Models".into(),
             cites: "§3.1 (eq. (1)–(3), Figs. 19–20) and §3.2 (eq. (4), Fig. 22)".into(),
             paragraphs: {
-                let mut p = models_paragraphs(opts, &r);
+                let mut p = models_paragraphs(opts);
                 p.extend(missing(unavailable, &["fig19", "fig20", "fig22"]));
                 p
             },
@@ -264,20 +266,46 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
             figures: take(&rendered, &["fig19", "fig20", "fig22"]),
         },
         Section {
-            title: "Theoretical results, claim by claim".into(),
+            title: if opts.gripper.is_some() {
+                "Comparison with the thesis, claim by claim".into()
+            } else {
+                "Theoretical results, claim by claim".into()
+            },
             cites: "§3.1, §4.1 and the abstract".into(),
             paragraphs: {
-                let mut p = r.notes.clone();
+                let mut p = match &r {
+                    Ok(r) => {
+                        let mut p = Vec::new();
+                        if let Some(name) = &opts.gripper {
+                            p.push(format!("The thesis's claims, computed on {name}'s model at the thesis's test gains: a comparison with the thesis, not a statement about this gripper's own settings."));
+                        }
+                        p.extend(r.notes.iter().cloned());
+                        p
+                    }
+                    Err(e) => vec![format!(
+                        "The comparison with the thesis's claims is not available for this model: {e}"
+                    )],
+                };
                 p.extend(missing(unavailable, &["fig24", "fig25", "fig26", "bode"]));
                 p
             },
-            tables: {
-                let mut t = vec![claims_table(
-                    "Every quantitative claim beside the printed model (rise 10–90 %, settling 2 %, python-control definitions)",
-                    &r.claims,
-                )];
-                t.extend(definition_tables(&r));
-                t
+            tables: match &r {
+                Ok(r) => {
+                    let mut t = vec![claims_table(
+                        &format!(
+                            "Every quantitative claim beside the {} model (rise 10–90 %, settling 2 %, python-control definitions)",
+                            if opts.plant == piezogrip_thesis::plant() {
+                                "printed"
+                            } else {
+                                "given"
+                            }
+                        ),
+                        &r.claims,
+                    )];
+                    t.extend(definition_tables(r));
+                    t
+                }
+                Err(_) => vec![],
             },
             figures: take(&rendered, &["fig24", "fig25", "fig26", "bode"]),
         },
@@ -300,9 +328,13 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
         sections.push(Section {
             title: "Experiments on the simulated apparatus".into(),
             cites: "§3.1 (Figs. 16–18), §3.2 (Fig. 21) and §4.2 (Figs. 27–29)".into(),
-            paragraphs: vec![
-                "The apparatus of Chapters II–III as physics — PWM and H-bridge, DC motor with brush drop, gearbox with backlash, friction and self-locking, a viscoelastic contact that opens and closes, the gauge and the PVDF film — with its linear parts chosen so that the linearised rig reproduces eq. (3). Each experimental claim is set beside what it gives; where they differ the note says why.".into(),
-            ],
+            paragraphs: vec![match (&opts.gripper, &opts.apparatus) {
+                (Some(name), Some(a)) => format!(
+                    "{name}'s apparatus ({}) as physics — PWM and H-bridge, DC motor with brush drop, gearbox with backlash, friction and self-locking, a viscoelastic contact that opens and closes, the gauge and the PVDF film — run through the thesis's experiments; each experimental claim of the thesis is set beside what this apparatus gives, as a comparison.",
+                    a.name
+                ),
+                _ => "The apparatus of Chapters II–III as physics — PWM and H-bridge, DC motor with brush drop, gearbox with backlash, friction and self-locking, a viscoelastic contact that opens and closes, the gauge and the PVDF film — with its linear parts chosen so that the linearised rig reproduces eq. (3). Each experimental claim is set beside what it gives; where they differ the note says why.".into(),
+            }],
             tables: vec![claims_table("§4.2 and §3.1's apparatus facts, claim by claim", &d.claims)],
             figures: take(&rendered, &["fig16", "fig17", "fig18", "fig21", "fig27", "fig28", "fig29"]),
         });
@@ -343,7 +375,7 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
             cites: "§5.1 (a flexible digital controller) and §5.2.1 (a supervisor integrating the sensors)".into(),
             paragraphs: vec![
                 format!(
-                    "The firmware crate's no_std controller, sampled on the simulated apparatus and feeding the thesis's power stage where the analog PD did. {}",
+                    "The firmware crate's no_std controller, sampled on the simulated apparatus and feeding its power stage where the analog PD did. {}",
                     match d.sweep.lowest_within {
                         Some(r) => format!("From {r:.0} Hz up its force step is within 5 % of the analog PD's (rise time and peak force)."),
                         None => "No sampled rate comes within 5 % of the analog PD.".into(),
@@ -372,11 +404,15 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
             figures: take(&rendered, &["fit_plant"]),
         });
     }
-    Ok(report(
-        "piezogrip — the PVDF rate-feedback gripper thesis, recomputed",
-        &[
-            "Every number below is computed by piezogrip from the thesis's printed models (and, where a section says so, from the simulated apparatus); the thesis's own values are quoted beside them with their section.".into(),
-        ],
-        &sections,
-    ))
+    let (title, intro) = match &opts.gripper {
+        Some(name) => (
+            format!("piezogrip — {name}: its force loop, computed"),
+            format!("Every number below is computed by piezogrip from {name}'s model G(s) = {}, R(s) = {} (and, where a section says so, from its simulated apparatus). The thesis's values appear only in the sections that compare with the thesis, which say so.", opts.plant, opts.rate_sensor),
+        ),
+        None => (
+            "piezogrip — the PVDF rate-feedback gripper thesis, recomputed".to_string(),
+            "Every number below is computed by piezogrip from the thesis's printed models (and, where a section says so, from the simulated apparatus); the thesis's own values are quoted beside them with their section.".to_string(),
+        ),
+    };
+    Ok(report(&title, &[intro], &sections))
 }

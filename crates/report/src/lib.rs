@@ -59,6 +59,10 @@ pub struct FigureOptions {
     /// The simulated apparatus; `None` leaves out the experiments (§3.1, §4.2), the digital
     /// controller and the fits.
     pub apparatus: Option<piezogrip_plant::Apparatus>,
+    /// The gripper's name when it is not the thesis's (a gripper file's): the report's title,
+    /// introduction and section texts are then about it, and the thesis appears only where a
+    /// section compares with it. `None`: the thesis's Rhino XR-1.
+    pub gripper: Option<String>,
 }
 
 impl Default for FigureOptions {
@@ -69,6 +73,7 @@ impl Default for FigureOptions {
             sweep_points: 60,
             robust_samples: 400,
             apparatus: Some(piezogrip_plant::Apparatus::rhino_xr1()),
+            gripper: None,
         }
     }
 }

@@ -198,6 +198,9 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
             a.loop_kind.default_gains = gains;
             a.loop_kind.default_kind = law;
             a.apparatus.gripper = rig;
+            if l.path.is_some() {
+                a.firmware = Some((g.controller.sample_rate, Box::new(g.firmware)));
+            }
         }
         Command::Experiments(a) => a.apparatus.gripper = rig,
         Command::Digital(a) => {
@@ -215,8 +218,14 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
             a.apparatus.gripper = rig;
             a.write.gripper = l.path.clone();
         }
-        Command::Figures(a) => a.models.gripper = models,
-        Command::Report(a) => a.models.gripper = models,
+        Command::Figures(a) => {
+            a.models.gripper = models;
+            a.gripper = named_rig(l);
+        }
+        Command::Report(a) => {
+            a.models.gripper = models;
+            a.gripper = named_rig(l);
+        }
         Command::Virtual(a) => a.apparatus.gripper = rig,
         Command::Device(DeviceArgs {
             command: DeviceCommand::Accuracy(a),
@@ -230,28 +239,64 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
             ));
         }
         Command::Init(_) | Command::FirmwareConfig(_) => {}
-        Command::Identify(IdentifyCommand::RateSensor(_))
-        | Command::Apparatus(_)
-        | Command::Dashboard(_)
-            if l.path.is_some() =>
-        {
-            let name = match command {
-                Command::Dashboard(_) => "dashboard",
-                Command::Apparatus(_) => "apparatus",
-                _ => "identify rate-sensor",
-            };
-            return Err(usage_msg(format!(
-                "--gripper: `{name}` does not read a gripper file yet (it works on the thesis's \
-                 models or its own flags); drop --gripper"
-            )));
+        Command::Identify(IdentifyCommand::RateSensor(a)) => a.write.gripper = l.path.clone(),
+        Command::Apparatus(a) => {
+            a.gripper = l.path.clone().map(|p| (p, Box::new(g.apparatus.clone())));
         }
-        // Those without a file.
-        Command::Identify(IdentifyCommand::RateSensor(_))
-        | Command::Apparatus(_)
-        | Command::Dashboard(_)
-        | Command::Device(_) => {}
+        Command::Dashboard(a) => {
+            if l.path.is_some() {
+                a.gripper = Some(Box::new(served(l)?));
+            }
+        }
+        Command::Device(_) => {}
     }
     Ok(())
+}
+
+/// The file's expression as the user wrote it, or the coefficients' (which parses back to them).
+fn expression(text: &piezogrip_gripper::TfText, tf: &piezogrip_lti::TransferFunction) -> String {
+    match text {
+        piezogrip_gripper::TfText::Expr(e) => e.clone(),
+        piezogrip_gripper::TfText::Coefficients { .. } => tf.to_string(),
+    }
+}
+
+/// The dashboard's view of the gripper: its name, file, model and controller defaults; an error
+/// names what the dashboard cannot serve.
+fn served(l: &Loaded) -> Result<piezogrip_dashboard::Served> {
+    let g = &l.gripper;
+    let s = piezogrip_dashboard::Served {
+        name: g.name().to_string(),
+        file: l.path.as_ref().map(|p| p.display().to_string()),
+        model_source: g.model.section.source.clone(),
+        plant: expression(&g.model.section.plant, &g.model.plant),
+        rate_sensor: expression(&g.model.section.rate_sensor, &g.model.rate_sensor),
+        law: match g.controller.law {
+            piezogrip_gripper::controller::LawName::Fig1 => piezogrip_thesis::LoopKind::Fig1,
+            piezogrip_gripper::controller::LawName::Fig23 => piezogrip_thesis::LoopKind::Fig23,
+        },
+        gain: g.controller.gain,
+        rate_gain: g.controller.rate_gain,
+        sample_rate: g.controller.sample_rate,
+        apparatus: g.apparatus.clone(),
+    };
+    s.validate().map_err(|e| {
+        usage_msg(format!(
+            "--gripper {}: the dashboard cannot serve it: {e}",
+            l.path.as_deref().unwrap_or(Path::new("")).display()
+        ))
+    })?;
+    Ok(s)
+}
+
+/// The file's gripper name and apparatus, for the commands that describe the gripper in words.
+fn named_rig(l: &Loaded) -> Option<(String, Box<piezogrip_plant::Apparatus>)> {
+    l.path.as_ref().map(|_| {
+        (
+            l.gripper.name().to_string(),
+            Box::new(l.gripper.apparatus.clone()),
+        )
+    })
 }
 
 /// `init`: the template, stamped with the sections' hashes.

@@ -246,5 +246,56 @@ fn sensor(a: IdentifySensorArgs) -> Result<()> {
         );
         crate::cmd::show::plot_to(path, &fig, a.output.force)?;
     }
-    emit(&a.output, a.series, &report, report.summary())
+    emit(&a.output, a.series, &report, report.summary())?;
+    if let Some(target) = a.write.target()? {
+        let (_, g) = crate::cmd::gripper::read("--write", &target)?;
+        let section = sensor_section(&a, report.summary(), g.model.section)?;
+        crate::cmd::gripper::write_into(&target, "the fitted R(s) into [model]", |t| {
+            piezogrip_gripper::write::set_model(t, &section, a.output.force)
+        })?;
+    }
+    Ok(())
+}
+
+/// The `[model]` a rate-sensor fit gives: the file's section with R(s) (the main mode) replaced,
+/// its standard errors added beside the plant's, and the provenance of both parts; the plant,
+/// its standard errors and its validity band are kept (a sensor fit says nothing about them).
+fn sensor_section(
+    a: &IdentifySensorArgs,
+    s: &piezogrip_ident::SensorSummary,
+    mut section: piezogrip_gripper::ModelSection,
+) -> Result<piezogrip_gripper::ModelSection> {
+    use piezogrip_gripper::StdError;
+    let r = piezogrip_lti::TransferFunction::from_descending(&s.num, &s.den)
+        .map_err(crate::error::failure("the fitted rate sensor"))?;
+    let nan = |x: Option<f64>| StdError::One(x.unwrap_or(f64::NAN));
+    let mut errors = section.standard_errors.take().unwrap_or_default();
+    errors.retain(|k, _| !k.starts_with("rate_sensor_"));
+    errors.insert(
+        "rate_sensor_natural_frequency".into(),
+        nan(s.std_errors.natural_frequency),
+    );
+    errors.insert(
+        "rate_sensor_damping_ratio".into(),
+        nan(s.std_errors.damping_ratio),
+    );
+    errors.insert("rate_sensor_gain".into(), nan(s.std_errors.gain));
+    // The plant's provenance is what the source said before any earlier sensor fit.
+    let plant_source = section
+        .source
+        .split_once("; R(s) ")
+        .map_or(section.source.as_str(), |(p, _)| p)
+        .to_string();
+    section.source = format!(
+        "{plant_source}; R(s) identified from {} (pencil-break fit{}, ωn = {:.4e} rad/s, ζ = {:.4}; NRMSE {:.2} %)",
+        a.data.display(),
+        if a.second_mode { ", two modes" } else { "" },
+        s.natural_frequency,
+        s.damping_ratio,
+        100.0 * s.fit.nrmse
+    );
+    section.rate_sensor = piezogrip_gripper::model::expr(&r);
+    section.standard_errors = Some(errors);
+    section.written_hash = None;
+    Ok(section)
 }

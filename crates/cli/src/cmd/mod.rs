@@ -43,7 +43,10 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Dashboard(a) => {
             let rt = tokio::runtime::Runtime::new()
                 .map_err(crate::error::failure("cannot start the runtime"))?;
-            rt.block_on(piezogrip_dashboard::serve(a.port))
+            let served = a
+                .gripper
+                .map_or_else(piezogrip_dashboard::Served::rhino_xr1, |g| *g);
+            rt.block_on(piezogrip_dashboard::serve_gripper(a.port, served))
                 .map_err(crate::error::failure("dashboard"))
         }
     }

@@ -133,17 +133,26 @@ fn check_targets(paths: &[PathBuf], force: bool) -> Result<()> {
     Ok(())
 }
 
-fn options(models: &crate::args::ModelArgs) -> Result<FigureOptions> {
+fn options(
+    models: &crate::args::ModelArgs,
+    gripper: &Option<(String, Box<piezogrip_plant::Apparatus>)>,
+) -> Result<FigureOptions> {
     let (plant, rate_sensor) = models.models()?;
-    Ok(FigureOptions {
+    let mut o = FigureOptions {
         plant,
         rate_sensor,
         ..FigureOptions::default()
-    })
+    };
+    // A gripper file's apparatus and name; without one, the thesis's.
+    if let Some((name, apparatus)) = gripper {
+        o.apparatus = Some((**apparatus).clone());
+        o.gripper = Some(name.clone());
+    }
+    Ok(o)
 }
 
 pub fn figures_cmd(a: FiguresArgs) -> Result<()> {
-    let opts = options(&a.models)?;
+    let opts = options(&a.models, &a.gripper)?;
     check_dir(&a.out)?;
     let pb = progress(8, "computing figures");
     let set =
@@ -205,7 +214,7 @@ pub fn figures_cmd(a: FiguresArgs) -> Result<()> {
 }
 
 pub fn report_cmd(a: ReportArgs) -> Result<()> {
-    let opts = options(&a.models)?;
+    let opts = options(&a.models, &a.gripper)?;
     check_dir(&a.out)?;
     let target = a.out.join("report.html");
     check_targets(std::slice::from_ref(&target), a.force)?;

@@ -70,9 +70,16 @@ fn sample_rate(hz: f64, apparatus: &Apparatus) -> Result<f64> {
     Ok(hz)
 }
 
+/// --sample-rate, else the gripper file's [controller] sample_rate, else 1 kHz.
+fn default_sample_rate(a: &SimulateArgs) -> f64 {
+    a.sample_rate
+        .or(a.firmware.as_ref().map(|(hz, _)| *hz))
+        .unwrap_or(1000.0)
+}
+
 fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
     use piezogrip_firmware::units::Seconds;
-    let hz = sample_rate(a.sample_rate, &apparatus)?;
+    let hz = sample_rate(default_sample_rate(&a), &apparatus)?;
     let mut opts = piezogrip_sim::sil::GraspOptions {
         target: finite(
             "--target",
@@ -85,6 +92,11 @@ fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
         piezogrip_thesis::LoopKind::Fig1 => piezogrip_firmware::Law::Fig1,
         piezogrip_thesis::LoopKind::Fig23 => piezogrip_firmware::Law::Fig23,
     };
+    // The gripper file's firmware settings (filters, limits, approach duty) when one is given.
+    if let Some((_, fw)) = &a.firmware {
+        opts.controller = fw.controller;
+        opts.approach_duty = fw.approach_duty;
+    }
     opts.controller = opts.controller.at_sample_period(Seconds((1.0 / hz) as f32));
     let (k, l) = a.loop_kind.gains(a.gain, a.rate_gain);
     opts.controller.gain = finite("--gain", k)? as f32;
@@ -431,7 +443,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
             law: a.loop_kind.into(),
         },
         ControllerFlag::Digital => {
-            let hz = sample_rate(a.sample_rate, &apparatus)?;
+            let hz = sample_rate(default_sample_rate(&a), &apparatus)?;
             ControllerChoice::Firmware {
                 law: a.loop_kind.into(),
                 sample_period: 1.0 / hz,
@@ -618,11 +630,31 @@ pub fn experiments(a: ExperimentsArgs) -> Result<()> {
 }
 
 pub fn apparatus(a: ApparatusArgs) -> Result<()> {
-    if let Some(path) = &a.check {
-        load_apparatus_file("--check", path)?;
-        crate::output::stdout(&format!("{}: valid\n", path.display()))?;
-        return Ok(());
+    match (&a.check, &a.gripper) {
+        (Some(Some(path)), _) => {
+            load_apparatus_file("--check", path)?;
+            crate::output::stdout(&format!("{}: valid\n", path.display()))?;
+            return Ok(());
+        }
+        // The file was read and checked whole (apparatus, model, controller) by --gripper.
+        (Some(None), Some((path, _))) => {
+            crate::output::stdout(&format!(
+                "{}: valid ([apparatus], [model] and [controller])\n",
+                path.display()
+            ))?;
+            return Ok(());
+        }
+        (Some(None), None) => {
+            return Err(crate::error::usage_msg(
+                "--check without a file checks the --gripper file: give --gripper FILE or \
+                 --check FILE",
+            ));
+        }
+        (None, _) => {}
     }
-    let text = Apparatus::rhino_xr1().to_toml_string();
+    let text = match &a.gripper {
+        Some((_, apparatus)) => apparatus.to_toml_string(),
+        None => Apparatus::rhino_xr1().to_toml_string(),
+    };
     Sink::new(a.out, a.force).emit(&text)
 }

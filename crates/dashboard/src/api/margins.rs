@@ -10,6 +10,7 @@ use piezogrip_lti::{margins, routh, stability_range};
 use serde_json::json;
 
 pub(super) async fn margins_json(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
+    let served = state.served();
     let limits = state.limits();
     json_response(
         run(
@@ -18,7 +19,7 @@ pub(super) async fn margins_json(State(state): State<AppState>, RawQuery(q): Raw
             "margins",
             &state.deadline(),
             move |_| {
-                let p = params(&q, &LOOP_PARAMS)?;
+                let p = params(&served, &q, &LOOP_PARAMS)?;
                 let fl = p.force_loop()?;
                 budget::margins(fl.characteristic().degree()).check(&limits)?;
                 let lti = Error::from_lti("margins", fl.gain, fl.rate_gain);

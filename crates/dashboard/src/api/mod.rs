@@ -9,6 +9,7 @@
 
 use crate::budget::{Deadline, Limits};
 use crate::error::{Error, Result};
+use crate::gripper::Served;
 use crate::params::{LOOP_PARAMS, Params};
 use axum::Router;
 use axum::body::Bytes;
@@ -25,6 +26,7 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, OnceLock};
 use tokio::sync::Semaphore;
 
+mod gripper;
 mod margins;
 mod openapi;
 mod reproduce;
@@ -54,6 +56,7 @@ pub(crate) struct AppState(Arc<Inner>);
 
 struct Inner {
     limits: Limits,
+    served: Arc<Served>,
     heavy: Arc<Semaphore>,
     light: Arc<Semaphore>,
     reproduction: OnceLock<Result<Bytes>>,
@@ -61,14 +64,20 @@ struct Inner {
 }
 
 impl AppState {
-    fn new(limits: Limits) -> Self {
+    fn new(limits: Limits, served: Arc<Served>) -> Self {
         Self(Arc::new(Inner {
             limits,
+            served,
             heavy: Arc::new(Semaphore::new(HEAVY_JOBS)),
             light: Arc::new(Semaphore::new(LIGHT_JOBS)),
             reproduction: OnceLock::new(),
             simulations: Mutex::new(VecDeque::new()),
         }))
+    }
+
+    /// The gripper served: every parameter's default.
+    fn served(&self) -> Arc<Served> {
+        self.0.served.clone()
     }
 
     fn limits(&self) -> Limits {
@@ -88,11 +97,11 @@ macro_rules! routes {
         /// Every route under `/api`, as served.
         pub(crate) const ENDPOINTS: &[&str] = &[$(concat!("/api", $path)),*];
 
-        pub(crate) fn router(limits: Limits) -> Router {
+        pub(crate) fn router(limits: Limits, served: Arc<Served>) -> Router {
             Router::new()
                 $(.route($path, get($handler)))*
                 .fallback(not_found)
-                .with_state(AppState::new(limits))
+                .with_state(AppState::new(limits, served))
         }
     };
 }
@@ -107,6 +116,7 @@ routes! {
     "/simulate.svg" => simulate::simulate_svg,
     "/tune" => tune::tune_json,
     "/reproduce" => reproduce::reproduce_json,
+    "/gripper" => gripper::gripper_json,
     "/openapi.json" => openapi::openapi_json,
 }
 
@@ -187,8 +197,9 @@ fn svg_response(result: Result<String>) -> Response {
     }
 }
 
-fn params(query: &Option<String>, allowed: &[&str]) -> Result<Params> {
-    Params::parse(query.as_deref(), allowed)
+/// The query, with the served gripper's defaults.
+fn params(served: &Arc<Served>, query: &Option<String>, allowed: &[&str]) -> Result<Params> {
+    Ok(Params::parse(query.as_deref(), allowed)?.with_served(served.clone()))
 }
 
 fn with_loop(extra: &[&'static str]) -> Vec<&'static str> {
@@ -228,10 +239,13 @@ mod tests {
 
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn work_past_its_deadline_is_cancelled_and_gives_its_worker_back() {
-        let state = AppState::new(Limits {
-            deadline: Duration::from_millis(50),
-            ..Limits::default()
-        });
+        let state = AppState::new(
+            Limits {
+                deadline: Duration::from_millis(50),
+                ..Limits::default()
+            },
+            Arc::new(Served::rhino_xr1()),
+        );
         let stopped = Arc::new(AtomicUsize::new(0));
         let seen = stopped.clone();
         // Work that runs until its cancel flag is raised (bounded at a minute of 1 ms naps).

@@ -1,6 +1,6 @@
 //! `GET /api/openapi.json`: the API's OpenAPI 3.1 document.
 
-use super::params;
+use crate::params::Params;
 use axum::extract::RawQuery;
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 const OPENAPI: &str = include_str!("../../assets/openapi.json");
 
 pub(super) async fn openapi_json(RawQuery(q): RawQuery) -> Response {
-    if let Err(e) = params(&q, &[]) {
+    if let Err(e) = Params::parse(q.as_deref(), &[]) {
         return e.into_response();
     }
     static DOC: OnceLock<String> = OnceLock::new();

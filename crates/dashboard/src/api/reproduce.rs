@@ -41,7 +41,8 @@ pub(super) async fn reproduce_json(
     State(state): State<AppState>,
     RawQuery(q): RawQuery,
 ) -> Response {
-    if let Err(e) = params(&q, &[]) {
+    let served = state.served();
+    if let Err(e) = params(&served, &q, &[]) {
         return e.into_response();
     }
     let result = match state.0.reproduction.get() {

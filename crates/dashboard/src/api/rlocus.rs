@@ -54,6 +54,7 @@ fn locus_data(p: &Params, limits: &Limits) -> Result<LocusData> {
 }
 
 pub(super) async fn rlocus_json(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
+    let served = state.served();
     let limits = state.limits();
     json_response(
         run(
@@ -62,7 +63,7 @@ pub(super) async fn rlocus_json(State(state): State<AppState>, RawQuery(q): RawQ
             "root locus",
             &state.deadline(),
             move |_| {
-                let p = params(&q, &with_loop(&["gain_max"]))?;
+                let p = params(&served, &q, &with_loop(&["gain_max"]))?;
                 let d = locus_data(&p, &limits)?;
                 let pairs = |v: &[C64]| v.iter().map(pair).collect::<Vec<_>>();
                 Ok(json!({
@@ -90,6 +91,7 @@ enum View {
 }
 
 pub(super) async fn rlocus_svg(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
+    let served = state.served();
     let limits = state.limits();
     svg_response(
         run(
@@ -98,7 +100,7 @@ pub(super) async fn rlocus_svg(State(state): State<AppState>, RawQuery(q): RawQu
             "root locus",
             &state.deadline(),
             move |_| {
-                let p = params(&q, &with_loop(&["gain_max", "view"]))?;
+                let p = params(&served, &q, &with_loop(&["gain_max", "view"]))?;
                 let view = p.choice(
                     "view",
                     View::Dominant,

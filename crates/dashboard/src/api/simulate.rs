@@ -74,19 +74,15 @@ impl SimRequest {
             Some(v) => Scenario::parse(v.trim())
                 .map_err(|_| Error::bad("scenario", v, "unknown scenario", SCENARIO_EXPECTED))?,
         };
-        let gain = p.gain("gain", Some(crate::params::DEFAULT_GAIN))?;
-        let rate_gain = p.number(
-            "rate_gain",
-            Some(crate::params::DEFAULT_RATE_GAIN),
-            &RATE_GAIN,
-        )?;
+        let gain = p.gain("gain", Some(p.served().gain))?;
+        let rate_gain = p.number("rate_gain", Some(p.served().rate_gain), &RATE_GAIN)?;
         let law = p.loop_kind()?;
         let firmware = p.choice(
             "controller",
             false,
             &[("analog", false), ("firmware", true)],
         )?;
-        let hz = p.number("sample_rate", Some(1000.0), &SAMPLE_RATE)?;
+        let hz = p.number("sample_rate", Some(p.served().sample_rate), &SAMPLE_RATE)?;
         let t_end = p.optional_number(
             "t_end",
             if scenario == Scenario::DcResponse {
@@ -186,9 +182,10 @@ async fn simulation(
     q: Option<String>,
     deadline: &Deadline,
 ) -> Result<(SimRequest, Arc<Outcome>)> {
-    let p = params(&q, &SIM_PARAMS)?;
+    let served = state.served();
+    let p = params(&served, &q, &SIM_PARAMS)?;
     let request = SimRequest::parse(&p)?;
-    let apparatus = piezogrip_plant::Apparatus::rhino_xr1();
+    let apparatus = served.apparatus.clone();
     request.cost(&apparatus).check(&state.limits())?;
     let key = request.key();
     let cached = {

@@ -85,6 +85,7 @@ fn samples(s: &StepAnalysis, n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
 const STEP_EXTRA: [&str; 2] = ["t_end", "points"];
 
 pub(super) async fn step_json(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
+    let served = state.served();
     let limits = state.limits();
     json_response(
         run(
@@ -93,7 +94,7 @@ pub(super) async fn step_json(State(state): State<AppState>, RawQuery(q): RawQue
             "step response",
             &state.deadline(),
             move |_| {
-                let p = params(&q, &with_loop(&STEP_EXTRA))?;
+                let p = params(&served, &q, &with_loop(&STEP_EXTRA))?;
                 let points = p.number("points", Some(1000.0), &POINTS)?;
                 if points.fract() != 0.0 {
                     return Err(Error::bad(
@@ -125,6 +126,7 @@ pub(super) async fn step_json(State(state): State<AppState>, RawQuery(q): RawQue
 }
 
 pub(super) async fn step_svg(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
+    let served = state.served();
     let limits = state.limits();
     svg_response(
         run(
@@ -133,7 +135,7 @@ pub(super) async fn step_svg(State(state): State<AppState>, RawQuery(q): RawQuer
             "step response",
             &state.deadline(),
             move |_| {
-                let p = params(&q, &with_loop(&["t_end"]))?;
+                let p = params(&served, &q, &with_loop(&["t_end"]))?;
                 let s = step_analysis(&p, &limits, PLOT_POINTS)?;
                 let (t, y) = samples(&s, PLOT_POINTS)?;
                 let figure = piezogrip_plot::presets::step(

@@ -177,11 +177,12 @@ fn tune_until(problem: &Problem, deadline: &Deadline, seconds: f64) -> Result<Tu
 }
 
 pub(super) async fn tune_json(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
+    let served = state.served();
     let deadline = state.deadline();
     let limits = state.limits();
     // Validated (expressions parsed) and costed before queueing for a heavy-job permit.
     let problem = match run(&state, Pool::Light, "tuning", &deadline, move |_| {
-        let problem = params(&q, &TUNE_PARAMS).and_then(|p| tune_problem(&p))?;
+        let problem = params(&served, &q, &TUNE_PARAMS).and_then(|p| tune_problem(&p))?;
         tune_cost(&problem).check(&limits)?;
         Ok(problem)
     })
