@@ -159,10 +159,7 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
     let g = &l.gripper;
     let models = Some((g.model.plant.clone(), g.model.rate_sensor.clone()));
     let gains = Some(g.gains());
-    let law = Some(match g.controller.law {
-        piezogrip_gripper::controller::LawName::Fig1 => piezogrip_thesis::LoopKind::Fig1,
-        piezogrip_gripper::controller::LawName::Fig23 => piezogrip_thesis::LoopKind::Fig23,
-    });
+    let law = Some(loop_kind(g));
     let rig = Some(Box::new(g.apparatus.clone()));
     match command {
         Command::Reproduce(a) => a.models.gripper = models,
@@ -253,6 +250,14 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
     Ok(())
 }
 
+/// The file's [controller] law as the loop of the linear analyses.
+fn loop_kind(g: &Gripper) -> piezogrip_thesis::LoopKind {
+    match g.controller.law {
+        piezogrip_gripper::controller::LawName::Fig1 => piezogrip_thesis::LoopKind::Fig1,
+        piezogrip_gripper::controller::LawName::Fig23 => piezogrip_thesis::LoopKind::Fig23,
+    }
+}
+
 /// The file's expression as the user wrote it, or the coefficients' (which parses back to them).
 fn expression(text: &piezogrip_gripper::TfText, tf: &piezogrip_lti::TransferFunction) -> String {
     match text {
@@ -271,10 +276,7 @@ fn served(l: &Loaded) -> Result<piezogrip_dashboard::Served> {
         model_source: g.model.section.source.clone(),
         plant: expression(&g.model.section.plant, &g.model.plant),
         rate_sensor: expression(&g.model.section.rate_sensor, &g.model.rate_sensor),
-        law: match g.controller.law {
-            piezogrip_gripper::controller::LawName::Fig1 => piezogrip_thesis::LoopKind::Fig1,
-            piezogrip_gripper::controller::LawName::Fig23 => piezogrip_thesis::LoopKind::Fig23,
-        },
+        law: loop_kind(g),
         gain: g.controller.gain,
         rate_gain: g.controller.rate_gain,
         sample_rate: g.controller.sample_rate,

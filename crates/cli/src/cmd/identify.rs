@@ -289,7 +289,11 @@ fn sensor_section(
     section.source = format!(
         "{plant_source}; R(s) identified from {} (pencil-break fit{}, ωn = {:.4e} rad/s, ζ = {:.4}; NRMSE {:.2} %)",
         a.data.display(),
-        if a.second_mode { ", two modes" } else { "" },
+        if a.second_mode {
+            ", two modes; the main one written"
+        } else {
+            ""
+        },
         s.natural_frequency,
         s.damping_ratio,
         100.0 * s.fit.nrmse
