@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let model = StepModel::new(black_box(&tf)).unwrap();
             let y = model.sample(grid.dt(), grid.len());
-            let info = Trace::on_grid(&grid, &y, &model)
+            let info = Sampled::on_grid(&grid, &y, &model)
                 .unwrap()
                 .step_info(model.dc_gain(), &opts)
                 .unwrap();

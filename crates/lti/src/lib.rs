@@ -54,7 +54,7 @@ pub use rlocus::{
 pub use routh::{RouthEvent, RouthTable, StabilityRange, routh, stability_range};
 pub use ss::{DiscreteStateSpace, Discretization, StateSpace};
 pub use stepinfo::{
-    RecordStep, StepInfo, StepInfoOptions, Tail, Trace, check_settles, step_info,
+    RecordStep, Sampled, StepInfo, StepInfoOptions, Tail, check_settles, step_info,
     step_info_from_samples, step_info_on,
 };
 pub use tf::{MAX_DEGREE, Sign, TransferFunction};

@@ -14,7 +14,7 @@
 //! - **steady-state value** `y∞`: the DC gain for a system, given for measured data.
 //!
 //! A sampled record whose final value is not known in advance (a simulation, a measurement) is
-//! read by [`Trace::record_step_info`]: `y∞` is the mean of its last part, and the record has
+//! read by [`Sampled::record_step_info`]: `y∞` is the mean of its last part, and the record has
 //! settled only when every sample of that part lies in the band; otherwise the answer is the
 //! [`Tail`] — level, peak-to-peak amplitude and frequency of what it is still doing.
 //!
@@ -110,9 +110,10 @@ impl StepInfoOptions {
     }
 }
 
-/// A sampled trace, optionally with the exact curve it samples.
+/// A sampled step response (a simulated or measured trace), optionally with the exact curve it
+/// samples.
 #[derive(Clone, Copy)]
-pub struct Trace<'a> {
+pub struct Sampled<'a> {
     time: Times<'a>,
     y: &'a [f64],
     exact: Option<&'a StepModel>,
@@ -150,7 +151,7 @@ pub struct Tail {
     pub growth: f64,
 }
 
-impl<'a> Trace<'a> {
+impl<'a> Sampled<'a> {
     /// A sampled trace (instants strictly increasing, values finite).
     pub fn new(time: &'a [f64], y: &'a [f64]) -> Result<Self> {
         if time.len() != y.len() {
@@ -508,7 +509,7 @@ pub enum RecordStep {
     },
 }
 
-impl Trace<'_> {
+impl Sampled<'_> {
     /// The last `fraction` (in (0, 1]) of the record, at least 3 samples: see [`Tail`].
     pub fn tail(&self, fraction: f64) -> Tail {
         let n = self.y.len();
@@ -603,7 +604,7 @@ impl Trace<'_> {
         )
     }
 
-    /// [`Trace::record_step_info`] with the final part and the tail given as sample counts
+    /// [`Sampled::record_step_info`] with the final part and the tail given as sample counts
     /// (each at least 1 and at most the record; the tail at least 3).
     pub fn record_step_info_in(
         &self,
@@ -697,7 +698,7 @@ pub fn step_info_on(
 ) -> Result<StepInfo> {
     let yf = check_settles(model)?;
     let y = model.sample(grid.dt(), grid.len());
-    Trace::on_grid(grid, &y, model)?.step_info(yf, opts)
+    Sampled::on_grid(grid, &y, model)?.step_info(yf, opts)
 }
 
 /// Exact step metrics of a proper transfer function on its [`default_grid`].
@@ -715,7 +716,7 @@ pub fn step_info_from_samples(
     y_final: f64,
     opts: &StepInfoOptions,
 ) -> Result<StepInfo> {
-    Trace::new(time, y)?.step_info(y_final, opts)
+    Sampled::new(time, y)?.step_info(y_final, opts)
 }
 
 #[cfg(test)]
@@ -754,7 +755,7 @@ mod tests {
             initial: y0,
             ..StepInfoOptions::default()
         };
-        let info = Trace::uniform(t0, dt, &y)
+        let info = Sampled::uniform(t0, dt, &y)
             .unwrap()
             .step_info(yf, &opts)
             .unwrap();
@@ -765,7 +766,7 @@ mod tests {
         // Overshoot in % of the step (not of y∞): a peak 0.225 above y∞ is 10 % of 2.25.
         let mut y2 = y.clone();
         y2[5_000] = yf + 0.225;
-        let info = Trace::uniform(t0, dt, &y2)
+        let info = Sampled::uniform(t0, dt, &y2)
             .unwrap()
             .step_info(yf, &opts)
             .unwrap();
@@ -791,7 +792,7 @@ mod tests {
                 1.0 + a * (sigma * t).exp() * (w * t).sin()
             })
             .collect();
-        let tr = Trace::uniform(0.0, dt, &y).unwrap();
+        let tr = Sampled::uniform(0.0, dt, &y).unwrap();
         let RecordStep::NotSettled { tail, mean } = tr
             .record_step_info(&StepInfoOptions::default(), 0.05, 0.25)
             .unwrap()
@@ -816,7 +817,7 @@ mod tests {
         let y: Vec<f64> = (0..n)
             .map(|k| 1.0 + a * (w * k as f64 * dt).sin())
             .collect();
-        let tail = Trace::uniform(0.0, dt, &y).unwrap().tail(0.25);
+        let tail = Sampled::uniform(0.0, dt, &y).unwrap().tail(0.25);
         assert!((tail.peak_to_peak - 2.0 * a).abs() < 1e-9, "{tail:?}");
         assert!((tail.frequency.unwrap() - f).abs() < 1e-6 * f, "{tail:?}");
         assert!((tail.growth - 1.0).abs() < 1e-6, "{tail:?}");
@@ -830,7 +831,7 @@ mod tests {
         let y: Vec<f64> = (0..100_001)
             .map(|k| 1.0 - (-(k as f64 * dt) / tau).exp())
             .collect();
-        let RecordStep::Settled { info, .. } = Trace::uniform(0.0, dt, &y)
+        let RecordStep::Settled { info, .. } = Sampled::uniform(0.0, dt, &y)
             .unwrap()
             .record_step_info(&StepInfoOptions::default(), 0.05, 0.25)
             .unwrap()
@@ -839,9 +840,9 @@ mod tests {
         };
         assert!((info.rise_time - tau * 9f64.ln()).abs() < 1e-6);
         assert!((info.settling_time - tau * 50f64.ln()).abs() < 1e-6);
-        assert!(Trace::uniform(0.0, 0.0, &y).is_err());
+        assert!(Sampled::uniform(0.0, 0.0, &y).is_err());
         assert!(
-            Trace::uniform(0.0, dt, &y)
+            Sampled::uniform(0.0, dt, &y)
                 .unwrap()
                 .record_step_info(&StepInfoOptions::default(), 0.0, 0.25)
                 .is_err()

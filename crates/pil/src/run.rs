@@ -16,7 +16,9 @@ use piezogrip_plant::{Apparatus, Drive, Initial, Readings, Reference};
 use piezogrip_sim::controller::firmware_drive;
 use piezogrip_sim::scenarios::{DEFAULT_GAIN, DEFAULT_GAP, DEFAULT_RATE_GAIN, FORCE_STEP_TIME};
 use piezogrip_sim::sil::{GraspOptions, Transition};
-use piezogrip_sim::{Control, Controller, ControllerChoice, Run, RunSpec, ScenarioOptions, Trace};
+use piezogrip_sim::{
+    Control, ControllerChoice, LoopController, Run, RunSpec, ScenarioOptions, Trace,
+};
 use piezogrip_thesis::LoopKind;
 use std::time::{Duration, Instant};
 
@@ -329,7 +331,7 @@ struct ForceAdapter<'q> {
     last_setpoint: f64,
 }
 
-impl Controller for ForceAdapter<'_> {
+impl LoopController for ForceAdapter<'_> {
     fn name(&self) -> String {
         "firmware on the emulated Cortex-M4F".into()
     }
@@ -358,7 +360,7 @@ struct GraspAdapter<'q> {
     hold_since: Option<f64>,
 }
 
-impl Controller for GraspAdapter<'_> {
+impl LoopController for GraspAdapter<'_> {
     fn name(&self) -> String {
         "firmware grasp sequencer on the emulated Cortex-M4F".into()
     }

@@ -11,9 +11,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use piezogrip_plot::{
-    Band, Bins, BodePlot, BodeTrace, Figure, Format, GainMargin, HeatMap, Histogram,
+    Band, Bins, BodePlot, BodeTrace, Curve, Figure, Format, GainMargin, HeatMap, Histogram,
     HistogramSeries, LinePlot, LineStyle, Locus, Margins, Panel, PhaseMargin, PointMarker, RefLine,
-    RootLocusPlot, Scale, Size, Trace, render,
+    RootLocusPlot, Scale, Size, render,
 };
 
 /// Unit-step response of ωn² / (s² + 2ζωn s + ωn²), scaled by `gain`.
@@ -64,13 +64,13 @@ fn figures() -> Vec<(&'static str, Figure, Size)> {
         LinePlot::new("Theoretical test of overshoot (thesis Fig. 24)", "Time (s)")
             .panel(
                 Panel::new("Force (N)")
-                    .trace(Trace::new(
+                    .trace(Curve::new(
                         "K = 300, ℓ = 0",
                         t.clone(),
                         second_order(&t, 0.4, 18.0, sp),
                     ))
                     .trace(
-                        Trace::new(
+                        Curve::new(
                             "K = 300, ℓ = 25",
                             t.clone(),
                             second_order(&t, 1.05, 30.0, sp),
@@ -93,7 +93,7 @@ fn figures() -> Vec<(&'static str, Figure, Size)> {
             .panel(
                 Panel::new("Force signal (V)")
                     .title("a) undamped response, K = 500, ℓ = 0")
-                    .trace(Trace::new(
+                    .trace(Curve::new(
                         "K = 500, ℓ = 0",
                         t2.clone(),
                         second_order(&t2, 0.16, 14.0, 0.12),
@@ -103,7 +103,7 @@ fn figures() -> Vec<(&'static str, Figure, Size)> {
             .panel(
                 Panel::new("Force signal (V)")
                     .title("b) damped by rate feedback, K = 500, ℓ = 30")
-                    .trace(Trace::new(
+                    .trace(Curve::new(
                         "K = 500, ℓ = 30",
                         t2.clone(),
                         second_order(&t2, 1.02, 55.0, 0.12),
@@ -113,7 +113,7 @@ fn figures() -> Vec<(&'static str, Figure, Size)> {
             .panel(
                 Panel::new("Force signal (V)")
                     .title("c) damped by friction, K = 80, ℓ = 0")
-                    .trace(Trace::new(
+                    .trace(Curve::new(
                         "K = 80, ℓ = 0",
                         t2.clone(),
                         second_order(&t2, 1.02, 8.0, 0.12),
@@ -147,13 +147,13 @@ fn figures() -> Vec<(&'static str, Figure, Size)> {
         )
         .panel(
             Panel::new("Force (N)")
-                .trace(Trace::new("measured force", ts.clone(), force))
+                .trace(Curve::new("measured force", ts.clone(), force))
                 .setpoint(2.7, "setpoint"),
         )
-        .panel(Panel::new("Control (V)").trace(Trace::new("u", ts.clone(), control)))
+        .panel(Panel::new("Control (V)").trace(Curve::new("u", ts.clone(), control)))
         .panel(
             Panel::new("PWM duty (−1…1)")
-                .trace(Trace::new("duty", ts.clone(), duty))
+                .trace(Curve::new("duty", ts.clone(), duty))
                 .y_range(-1.05, 1.05),
         )
         .x_marker(RefLine::new(0.35, "contact"))
@@ -241,7 +241,7 @@ fn figures() -> Vec<(&'static str, Figure, Size)> {
         "heatmap",
         HeatMap::new("Rise time over the gain plane", ks, ls, z)
             .labels("Feedforward gain K", "Rate gain ℓ", "Rise time (ms)")
-            .overlay(Trace::new(
+            .overlay(Curve::new(
                 "zero-overshoot boundary",
                 boundary_k,
                 boundary_l,
@@ -311,8 +311,8 @@ fn figures() -> Vec<(&'static str, Figure, Size)> {
         )
         .panel(
             Panel::new("Force signal (V)")
-                .trace(Trace::new("measured", tf.clone(), data).style(LineStyle::Points))
-                .trace(Trace::new("model G(s), eq. (3)", tf.clone(), model)),
+                .trace(Curve::new("measured", tf.clone(), data).style(LineStyle::Points))
+                .trace(Curve::new("model G(s), eq. (3)", tf.clone(), model)),
         )
         .panel(Panel::residuals("Residual (V)", tf, resid))
         .into(),
@@ -332,7 +332,7 @@ fn figures() -> Vec<(&'static str, Figure, Size)> {
         .panel(
             Panel::new("Rise time (ms)")
                 .trace(
-                    Trace::new("digital PD, K = 500, ℓ = 30", rates, rise)
+                    Curve::new("digital PD, K = 500, ℓ = 30", rates, rise)
                         .style(LineStyle::LinePoints),
                 )
                 .h_line(RefLine::new(60.0, "analog controller (60 ms)")),

@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use piezogrip_plot::{Figure, Format, LinePlot, Panel, Size, Trace, render};
+use piezogrip_plot::{Curve, Figure, Format, LinePlot, Panel, Size, render};
 
 fn main() -> Result<(), piezogrip_plot::Error> {
     let n = 20_001;
@@ -21,18 +21,18 @@ fn main() -> Result<(), piezogrip_plot::Error> {
     let one: Figure = LinePlot::new("20 001-point step response", "Time (s)")
         .panel(
             Panel::new("Force (N)")
-                .trace(Trace::new("force", t.clone(), y.clone()))
+                .trace(Curve::new("force", t.clone(), y.clone()))
                 .setpoint(2.7, "setpoint"),
         )
         .into();
     let three: Figure = LinePlot::new("Simulator trace, three panels × 20 001 points", "Time (s)")
-        .panel(Panel::new("Force (N)").trace(Trace::new("force", t.clone(), y.clone())))
-        .panel(Panel::new("Control (V)").trace(Trace::new(
+        .panel(Panel::new("Force (N)").trace(Curve::new("force", t.clone(), y.clone())))
+        .panel(Panel::new("Control (V)").trace(Curve::new(
             "u",
             t.clone(),
             y.iter().map(|v| 2.7 - v).collect(),
         )))
-        .panel(Panel::new("Duty").trace(Trace::new(
+        .panel(Panel::new("Duty").trace(Curve::new(
             "duty",
             t.clone(),
             y.iter().map(|v| v / 3.0).collect(),

@@ -10,7 +10,7 @@ use crate::axis::{format_number, format_sig};
 use crate::error::{Error, Result};
 use crate::frame::{Frame, MarkerKind, Sample};
 use crate::layout::{check_finite, check_range};
-use crate::line::{LinePlot, Overlay, Panel, Trace, draw_line_plot};
+use crate::line::{Curve, LinePlot, Overlay, Panel, draw_line_plot};
 use crate::scene::{Rgba, Scene};
 use crate::style::{Color, LegendPosition, LineStyle, RefLine, Scale, palette};
 
@@ -219,7 +219,7 @@ impl BodePlot {
         for (i, tr) in self.traces.iter().enumerate() {
             let c = color(i);
             mag = mag.trace(
-                Trace::new(
+                Curve::new(
                     tr.label.clone(),
                     tr.frequency.clone(),
                     tr.magnitude_db.clone(),
@@ -228,7 +228,7 @@ impl BodePlot {
                 .color(c),
             );
             phase = phase.trace(
-                Trace::new("", tr.frequency.clone(), tr.phase_deg.clone())
+                Curve::new("", tr.frequency.clone(), tr.phase_deg.clone())
                     .style(tr.style)
                     .color(c),
             );

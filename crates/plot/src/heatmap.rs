@@ -8,7 +8,7 @@ use crate::frame::{
 };
 use crate::geom::Rect;
 use crate::layout::{check_finite, check_range, check_xy, data_range, fit_x};
-use crate::line::Trace;
+use crate::line::Curve;
 use crate::scene::{HAlign, Rgba, Scene, Shape, VAlign};
 use crate::style::{Color, LineStyle, Scale};
 
@@ -41,7 +41,7 @@ impl PointMarker {
 /// drawn grey and named `nan_label` in the legend.
 ///
 /// ```
-/// use piezogrip_plot::{render_png, HeatMap, PointMarker, Size, Trace};
+/// use piezogrip_plot::{render_png, HeatMap, PointMarker, Size, Curve};
 ///
 /// let gains = vec![100.0, 200.0, 300.0, 400.0];
 /// let rate_gains = vec![0.0, 10.0, 20.0, 30.0];
@@ -52,7 +52,7 @@ impl PointMarker {
 ///     .collect();
 /// let map = HeatMap::new("Rise time over the gain plane", gains, rate_gains, rise_ms)
 ///     .labels("Gain K", "Rate gain ℓ", "Rise time (ms)")
-///     .overlay(Trace::new("zero-overshoot boundary", vec![100.0, 400.0], vec![6.7, 26.7]))
+///     .overlay(Curve::new("zero-overshoot boundary", vec![100.0, 400.0], vec![6.7, 26.7]))
 ///     .point(PointMarker::new("optimum", 400.0, 30.0));
 /// let png = render_png(&map.into(), Size::new(800, 560))?;
 /// assert_eq!(&png[1..4], b"PNG");
@@ -83,7 +83,7 @@ pub struct HeatMap {
     /// Legend text for NaN cells.
     pub nan_label: String,
     /// Polylines over the cells, e.g. the zero-overshoot boundary.
-    pub overlays: Vec<Trace>,
+    pub overlays: Vec<Curve>,
     /// Marked points, e.g. the optimum.
     pub points: Vec<PointMarker>,
 }
@@ -122,7 +122,7 @@ impl HeatMap {
     }
 
     /// Adds an overlay polyline.
-    pub fn overlay(mut self, trace: Trace) -> Self {
+    pub fn overlay(mut self, trace: Curve) -> Self {
         self.overlays.push(trace);
         self
     }

@@ -16,7 +16,7 @@
 //!
 //! | figure | type | thesis example |
 //! |---|---|---|
-//! | time responses, stacked panels, XY and log-x plots, residuals | [`LinePlot`] of [`Panel`]s of [`Trace`]s | Figs. 18, 20, 24, 25 |
+//! | time responses, stacked panels, XY and log-x plots, residuals | [`LinePlot`] of [`Panel`]s of [`Curve`]s | Figs. 18, 20, 24, 25 |
 //! | root loci, superimposed, zoomable, constant-ζ rays | [`RootLocusPlot`] of [`Locus`]es | Fig. 26 |
 //! | gain maps with infeasible (NaN) cells | [`HeatMap`] | — (the tuner's K × ℓ sweeps) |
 //! | Bode magnitude / phase with margins | [`BodePlot`] of [`BodeTrace`]s | — |
@@ -26,14 +26,14 @@
 //! call [`render`], or [`render_svg`] / [`render_png`]:
 //!
 //! ```
-//! use piezogrip_plot::{render, Band, Figure, Format, LinePlot, Panel, RefLine, Size, Trace};
+//! use piezogrip_plot::{render, Band, Figure, Format, LinePlot, Panel, RefLine, Size, Curve};
 //!
 //! let t: Vec<f64> = (0..=500).map(|i| i as f64 * 1e-3).collect();
 //! let y: Vec<f64> = t.iter().map(|t| 2.7 * (1.0 - (-t / 0.03_f64).exp())).collect();
 //! let fig: Figure = LinePlot::new("Step response, K = 300, ℓ = 25", "Time (s)")
 //!     .panel(
 //!         Panel::new("Force (N)")
-//!             .trace(Trace::new("K = 300, ℓ = 25", t, y))
+//!             .trace(Curve::new("K = 300, ℓ = 25", t, y))
 //!             .setpoint(2.7, "setpoint")
 //!             .band(Band::new(2.7, 0.02 * 2.7, "±2 % band")),
 //!     )
@@ -85,7 +85,7 @@ pub use bode::{BodePlot, BodeTrace, GainMargin, Margins, PhaseMargin};
 pub use error::{Error, Result};
 pub use heatmap::{HeatMap, PointMarker};
 pub use histogram::{Bins, Histogram, HistogramSeries};
-pub use line::{LinePlot, Panel, Trace};
+pub use line::{Curve, LinePlot, Panel};
 pub use locus::{GainPoints, Locus, RootLocusPlot};
 pub use style::{Band, Color, LegendPosition, LineStyle, PALETTE, RefLine, Scale, palette};
 

@@ -18,7 +18,7 @@ use crate::style::{Band, Color, LegendPosition, LineStyle, RefLine, Scale, palet
 
 /// One named data series.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Trace {
+pub struct Curve {
     /// Legend text, e.g. "K = 300, ℓ = 25"; empty keeps it out of the legend.
     pub label: String,
     /// Abscissae (e.g. time in s). NaN entries make gaps.
@@ -31,7 +31,7 @@ pub struct Trace {
     pub color: Option<Color>,
 }
 
-impl Trace {
+impl Curve {
     /// A solid trace in the default colour.
     pub fn new(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Self {
         Self {
@@ -76,7 +76,7 @@ pub struct Panel {
     /// Visible y range; `None` fits the data (and any setpoint, band and lines).
     pub y_range: Option<(f64, f64)>,
     /// The data series; at least one.
-    pub traces: Vec<Trace>,
+    pub traces: Vec<Curve>,
     /// A dashed horizontal setpoint line.
     pub setpoint: Option<RefLine>,
     /// A shaded band, e.g. the ±2 % settling band around the final value.
@@ -105,7 +105,7 @@ impl Panel {
     }
 
     /// Adds a trace.
-    pub fn trace(mut self, trace: Trace) -> Self {
+    pub fn trace(mut self, trace: Curve) -> Self {
         self.traces.push(trace);
         self
     }
@@ -159,14 +159,14 @@ impl Panel {
 /// fit check with residuals:
 ///
 /// ```
-/// use piezogrip_plot::{render_svg, LinePlot, LineStyle, Panel, RefLine, Scale, Size, Trace};
+/// use piezogrip_plot::{render_svg, LinePlot, LineStyle, Panel, RefLine, Scale, Size, Curve};
 ///
 /// let t: Vec<f64> = (0..=300).map(|i| i as f64 * 5e-3).collect();
 /// let resp = |tau: f64| t.iter().map(|t| 0.12 * (1.0 - (-t / tau).exp())).collect::<Vec<_>>();
 /// let fig25 = LinePlot::new("Theoretical speed enhancement", "Time (s)")
-///     .panel(Panel::new("Force signal (V)").title("a) K = 500, ℓ = 0").trace(Trace::new("K = 500, ℓ = 0", t.clone(), resp(0.2))))
-///     .panel(Panel::new("Force signal (V)").title("b) K = 500, ℓ = 30").trace(Trace::new("K = 500, ℓ = 30", t.clone(), resp(0.02))))
-///     .panel(Panel::new("Force signal (V)").title("c) K = 80, ℓ = 0").trace(Trace::new("K = 80, ℓ = 0", t.clone(), resp(0.15))));
+///     .panel(Panel::new("Force signal (V)").title("a) K = 500, ℓ = 0").trace(Curve::new("K = 500, ℓ = 0", t.clone(), resp(0.2))))
+///     .panel(Panel::new("Force signal (V)").title("b) K = 500, ℓ = 30").trace(Curve::new("K = 500, ℓ = 30", t.clone(), resp(0.02))))
+///     .panel(Panel::new("Force signal (V)").title("c) K = 80, ℓ = 0").trace(Curve::new("K = 80, ℓ = 0", t.clone(), resp(0.15))));
 /// render_svg(&fig25.into(), Size::new(960, 900))?;
 ///
 /// let rates = vec![100.0, 1000.0, 10000.0];
@@ -174,13 +174,13 @@ impl Panel {
 ///     .x_scale(Scale::Log)
 ///     .panel(
 ///         Panel::new("Rise time (ms)")
-///             .trace(Trace::new("digital PD", rates, vec![100.0, 64.0, 60.4]).style(LineStyle::LinePoints))
+///             .trace(Curve::new("digital PD", rates, vec![100.0, 64.0, 60.4]).style(LineStyle::LinePoints))
 ///             .h_line(RefLine::new(60.0, "analog controller")),
 ///     );
 /// render_svg(&sweep.into(), Size::default())?;
 ///
 /// let fit = LinePlot::new("Model fit", "Time (s)")
-///     .panel(Panel::new("Force signal (V)").trace(Trace::new("measured", t.clone(), resp(0.05)).style(LineStyle::Points)))
+///     .panel(Panel::new("Force signal (V)").trace(Curve::new("measured", t.clone(), resp(0.05)).style(LineStyle::Points)))
 ///     .panel(Panel::residuals("Residual (V)", t.clone(), vec![0.001; t.len()]));
 /// render_svg(&fit.into(), Size::default())?;
 /// # Ok::<(), piezogrip_plot::Error>(())
@@ -312,7 +312,7 @@ impl Panel {
     /// A panel of residuals drawn as points around a zero line.
     pub fn residuals(y_label: impl Into<String>, x: Vec<f64>, residuals: Vec<f64>) -> Self {
         Panel::new(y_label)
-            .trace(Trace::new("residual", x, residuals).style(LineStyle::Points))
+            .trace(Curve::new("residual", x, residuals).style(LineStyle::Points))
             .h_line(RefLine::new(0.0, ""))
     }
 }

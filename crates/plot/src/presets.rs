@@ -1,14 +1,14 @@
 //! Ready-made figures for the commands' `--plot FILE` flags and the dashboard, from data the caller
 //! already computed (this module, like the crate, computes no control math).
 
-use crate::{Band, Figure, HeatMap, LinePlot, LineStyle, Locus, Panel, RootLocusPlot, Trace};
+use crate::{Band, Curve, Figure, HeatMap, LinePlot, LineStyle, Locus, Panel, RootLocusPlot};
 
 /// A unit-step response with its final value and ±2 % band.
 pub fn step(title: &str, label: &str, t: Vec<f64>, y: Vec<f64>, final_value: f64) -> Figure {
     LinePlot::new(title, "Time (s)")
         .panel(
             Panel::new("Force signal / reference (V/V)")
-                .trace(Trace::new(label, t, y))
+                .trace(Curve::new(label, t, y))
                 .setpoint(final_value, "final value")
                 .band(Band::new(
                     final_value,

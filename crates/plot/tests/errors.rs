@@ -2,8 +2,8 @@
 //! One line of data per case, in the spirit of rust-analyzer's `check`.
 
 use piezogrip_plot::{
-    Bins, BodePlot, BodeTrace, Error, Figure, Format, HeatMap, Histogram, HistogramSeries,
-    LinePlot, Locus, Panel, RootLocusPlot, Scale, Size, Trace, render,
+    Bins, BodePlot, BodeTrace, Curve, Error, Figure, Format, HeatMap, Histogram, HistogramSeries,
+    LinePlot, Locus, Panel, RootLocusPlot, Scale, Size, render,
 };
 use std::path::Path;
 
@@ -12,7 +12,7 @@ fn line(panel: Panel) -> Figure {
 }
 
 fn one(x: Vec<f64>, y: Vec<f64>) -> Figure {
-    line(Panel::new("y").trace(Trace::new("a", x, y)))
+    line(Panel::new("y").trace(Curve::new("a", x, y)))
 }
 
 #[track_caller]
@@ -56,7 +56,7 @@ fn line_plot_errors_name_the_field() {
     check(
         LinePlot::new("t", "x")
             .x_range(2.0, 1.0)
-            .panel(Panel::new("y").trace(Trace::new("a", vec![0.0], vec![0.0])))
+            .panel(Panel::new("y").trace(Curve::new("a", vec![0.0], vec![0.0])))
             .into(),
         Error::InvalidRange {
             field: "x_range".into(),
@@ -67,7 +67,7 @@ fn line_plot_errors_name_the_field() {
     check(
         line(
             Panel::new("y")
-                .trace(Trace::new("a", vec![0.0, 1.0], vec![0.0, 1.0]))
+                .trace(Curve::new("a", vec![0.0, 1.0], vec![0.0, 1.0]))
                 .setpoint(f64::INFINITY, "sp"),
         ),
         Error::NonFinite {
@@ -78,7 +78,7 @@ fn line_plot_errors_name_the_field() {
     check(
         LinePlot::new("t", "x")
             .x_scale(Scale::Log)
-            .panel(Panel::new("y").trace(Trace::new("a", vec![-1.0, 0.0], vec![0.0, 1.0])))
+            .panel(Panel::new("y").trace(Curve::new("a", vec![-1.0, 0.0], vec![0.0, 1.0])))
             .into(),
         Error::NonPositive {
             field: "panels[..].traces[..].x (log scale)".into(),
@@ -92,7 +92,7 @@ fn nan_comparisons_survive_error_equality() {
     // NaN != NaN, so a NonFinite-with-NaN error is matched by variant and field.
     let fig = line(
         Panel::new("y")
-            .trace(Trace::new("a", vec![0.0, 1.0], vec![0.0, 1.0]))
+            .trace(Curve::new("a", vec![0.0, 1.0], vec![0.0, 1.0]))
             .y_range(0.0, f64::NAN),
     );
     assert!(

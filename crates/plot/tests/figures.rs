@@ -10,9 +10,9 @@ mod common;
 
 use common::*;
 use piezogrip_plot::{
-    Band, Bins, BodePlot, BodeTrace, Figure, Format, GainMargin, HeatMap, Histogram,
+    Band, Bins, BodePlot, BodeTrace, Curve, Figure, Format, GainMargin, HeatMap, Histogram,
     HistogramSeries, LinePlot, LineStyle, Locus, Margins, Panel, PhaseMargin, PointMarker, RefLine,
-    RootLocusPlot, Scale, Size, Trace, palette, render,
+    RootLocusPlot, Scale, Size, palette, render,
 };
 
 fn step(t: &[f64], tau: f64, gain: f64) -> Vec<f64> {
@@ -24,17 +24,17 @@ fn time_response() -> LinePlot {
     LinePlot::new("Step responses", "Time (s)")
         .panel(
             Panel::new("Force signal (V)")
-                .trace(Trace::new(
+                .trace(Curve::new(
                     "K = 300, ℓ = 0",
                     t.clone(),
                     step(&t, 0.05, 0.12),
                 ))
-                .trace(Trace::new(
+                .trace(Curve::new(
                     "K = 300, ℓ = 25",
                     t.clone(),
                     step(&t, 0.1, 0.12),
                 ))
-                .trace(Trace::new(
+                .trace(Curve::new(
                     "K = 500, ℓ = 30",
                     t.clone(),
                     step(&t, 0.03, 0.12),
@@ -76,7 +76,7 @@ fn time_response_has_title_axes_legend_and_one_polyline_per_trace() {
 fn stacked_panels_share_x_and_label_it_once() {
     let t = linspace(0.0, 2.0, 201);
     let fig: Figure = LinePlot::new("Simulated grasp", "Time (s)")
-        .panel(Panel::new("Force (N)").title("a) force").trace(Trace::new(
+        .panel(Panel::new("Force (N)").title("a) force").trace(Curve::new(
             "force",
             t.clone(),
             step(&t, 0.1, 2.7),
@@ -84,9 +84,9 @@ fn stacked_panels_share_x_and_label_it_once() {
         .panel(
             Panel::new("Control (V)")
                 .title("b) control")
-                .trace(Trace::new("u", t.clone(), step(&t, 0.2, -5.0))),
+                .trace(Curve::new("u", t.clone(), step(&t, 0.2, -5.0))),
         )
-        .panel(Panel::new("Duty").title("c) duty").trace(Trace::new(
+        .panel(Panel::new("Duty").title("c) duty").trace(Curve::new(
             "duty",
             t.clone(),
             step(&t, 0.3, 0.5),
@@ -127,7 +127,7 @@ fn nan_points_break_a_trace_into_pieces() {
     y[40] = f64::NAN;
     y[70] = f64::NAN;
     let fig: Figure = LinePlot::new("gaps", "Time (s)")
-        .panel(Panel::new("y (V)").trace(Trace::new("y", t, y)))
+        .panel(Panel::new("y (V)").trace(Curve::new("y", t, y)))
         .into();
     assert_eq!(polylines(&svg(&fig), &palette(0).to_hex()), 3);
 }
@@ -136,7 +136,7 @@ fn nan_points_break_a_trace_into_pieces() {
 fn constant_data_get_a_padded_range_with_ticks() {
     let t = linspace(0.0, 1.0, 11);
     let fig: Figure = LinePlot::new("flat", "Time (s)")
-        .panel(Panel::new("Force (N)").trace(Trace::new("flat", t, vec![2.0; 11])))
+        .panel(Panel::new("Force (N)").trace(Curve::new("flat", t, vec![2.0; 11])))
         .into();
     let s = svg(&fig);
     assert_texts(&s, &["2.0"]);
@@ -171,7 +171,7 @@ fn xy_plot_with_log_x_has_decade_ticks_and_a_reference_line() {
         .x_scale(Scale::Log)
         .panel(
             Panel::new("Rise time (ms)")
-                .trace(Trace::new("digital PD", rates, rise).style(LineStyle::LinePoints))
+                .trace(Curve::new("digital PD", rates, rise).style(LineStyle::LinePoints))
                 .h_line(RefLine::new(60.0, "analog controller")),
         )
         .into();
@@ -335,7 +335,7 @@ fn heat_map() -> HeatMap {
         .collect();
     HeatMap::new("Rise time over (K, ℓ)", ks, ls, z)
         .labels("Gain K", "Rate gain ℓ", "Rise time (ms)")
-        .overlay(Trace::new(
+        .overlay(Curve::new(
             "zero-overshoot boundary",
             vec![100.0, 1000.0],
             vec![4.0, 40.0],
@@ -483,7 +483,7 @@ fn greek_and_symbol_glyphs_render_in_png() {
     let t = linspace(0.0, 1.0, 11);
     let title = "ζ = 0.7, ℓ = 25, ω = 40 rad/s, ±2 %, 90°, −3 dB, 1 MΩ";
     let fig: Figure = LinePlot::new(title, "Time (s)")
-        .panel(Panel::new("ℓ·ω (Ω)").trace(Trace::new("ζ ω ℓ ± ° − Ω", t.clone(), t)))
+        .panel(Panel::new("ℓ·ω (Ω)").trace(Curve::new("ζ ω ℓ ± ° − Ω", t.clone(), t)))
         .into();
     let (w, h, rgb) = decode_png(&render(&fig, Format::Png, Size::default()).unwrap());
     assert_eq!((w, h), (960, 640));

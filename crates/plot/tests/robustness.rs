@@ -2,8 +2,8 @@
 //! constant runs — never panic; they draw or return an `Error`.
 
 use piezogrip_plot::{
-    Figure, Format, HeatMap, Histogram, HistogramSeries, LinePlot, LineStyle, Locus, Panel,
-    RootLocusPlot, Scale, Size, Trace, render,
+    Curve, Figure, Format, HeatMap, Histogram, HistogramSeries, LinePlot, LineStyle, Locus, Panel,
+    RootLocusPlot, Scale, Size, render,
 };
 use proptest::prelude::*;
 
@@ -42,7 +42,7 @@ proptest! {
     ) {
         let (x, y): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
         let mut plot = LinePlot::new("p", "x").panel(
-            Panel::new("y").trace(Trace::new("a", x, y).style(st)).y_scale(if log_y { Scale::Log } else { Scale::Linear }),
+            Panel::new("y").trace(Curve::new("a", x, y).style(st)).y_scale(if log_y { Scale::Log } else { Scale::Linear }),
         );
         if log_x {
             plot = plot.x_scale(Scale::Log);
@@ -76,7 +76,7 @@ fn extreme_values_render_to_png_too() {
     let x = vec![0.0, 1e-300, 1.0, f64::NAN, 1e300];
     let y = vec![1e300, -1e300, f64::INFINITY, 0.0, 1.0];
     let fig: Figure = LinePlot::new("extreme", "x")
-        .panel(Panel::new("y").trace(Trace::new("a", x, y)))
+        .panel(Panel::new("y").trace(Curve::new("a", x, y)))
         .into();
     let _ = render(&fig, Format::Png, Size::new(320, 240));
 }

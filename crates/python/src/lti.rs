@@ -568,7 +568,7 @@ fn step_info<'py>(
             (None, _) => {
                 let grid = default_times(&model, T_num)?;
                 let y = model.sample(grid.dt(), grid.len());
-                piezogrip_lti::Trace::on_grid(&grid, &y, &model)
+                piezogrip_lti::Sampled::on_grid(&grid, &y, &model)
                     .and_then(|tr| tr.step_info(yf, &opts))
                     .map_err(|e| lti_err("step_info", e))?
             }
@@ -576,7 +576,7 @@ fn step_info<'py>(
                 let ts = floats(x, "T", false)?;
                 check_times(ts.as_slice(), "T")?;
                 let y: Vec<f64> = ts.as_slice().iter().map(|&t| model.value(t)).collect();
-                piezogrip_lti::Trace::with_model(ts.as_slice(), &y, &model)
+                piezogrip_lti::Sampled::with_model(ts.as_slice(), &y, &model)
                     .and_then(|tr| tr.step_info(yf, &opts))
                     .map_err(|e| lti_err("step_info", e))?
             }

@@ -9,7 +9,7 @@ use piezogrip_ident::{
 };
 use piezogrip_lti::StepModel;
 use piezogrip_plant::{Apparatus, PowerStageKind};
-use piezogrip_plot::{LinePlot, LineStyle, Panel, RefLine, Scale, Trace};
+use piezogrip_plot::{Curve, LinePlot, LineStyle, Panel, RefLine, Scale};
 use piezogrip_sim::sil::{DigitalSweep, GraspOptions, GraspRun, digital_sweep, grasp};
 use piezogrip_sim::{ControllerChoice, Outcome, Scenario, ScenarioOptions, run_scenario};
 use piezogrip_thesis::{Claim, LoopKind};
@@ -38,7 +38,7 @@ fn analog(gain: f64, rate_gain: f64) -> ScenarioOptions {
 }
 
 fn force_panel(o: &Outcome, title: &str, label: &str) -> Panel {
-    let mut p = Panel::new("Force (N)").title(title).trace(Trace::new(
+    let mut p = Panel::new("Force (N)").title(title).trace(Curve::new(
         label,
         o.trace.time.clone(),
         o.trace.force.clone(),
@@ -79,7 +79,7 @@ pub fn dc_response(app: &Apparatus) -> Result<Vec<NamedFigure>> {
         let v: Vec<f64> = dc.points.iter().map(|p| p.jaw_speed * 1e3).collect();
         let fig = LinePlot::new(title, "Drive input u (V)").panel(
             Panel::new("Steady jaw speed (mm/s)")
-                .trace(Trace::new("simulated apparatus", u, v).style(LineStyle::LinePoints))
+                .trace(Curve::new("simulated apparatus", u, v).style(LineStyle::LinePoints))
                 .h_line(RefLine::new(0.0, "")),
         );
         out.push(NamedFigure::new(
@@ -111,7 +111,7 @@ pub fn open_loop(app: &Apparatus) -> Result<NamedFigure> {
         fig = fig.panel(
             Panel::new("Force signal (mV)")
                 .title(title)
-                .trace(Trace::new(format!("{v} V"), o.trace.time.clone(), mv))
+                .trace(Curve::new(format!("{v} V"), o.trace.time.clone(), mv))
                 .h_line(RefLine::new(
                     plateau,
                     format!("thesis plateau {plateau} mV"),
@@ -179,10 +179,10 @@ pub fn sensor_record(app: &Apparatus) -> Result<NamedFigure> {
     .panel(
         Panel::new("Rate signal (V)")
             .trace(
-                Trace::new("simulated record", us.clone(), fit.series.data.clone())
+                Curve::new("simulated record", us.clone(), fit.series.data.clone())
                     .style(LineStyle::Points),
             )
-            .trace(Trace::new(
+            .trace(Curve::new(
                 "fitted band-pass (two modes)",
                 us.clone(),
                 fit.series.model.clone(),
@@ -314,13 +314,13 @@ pub fn digital(sweep: &DigitalSweep) -> NamedFigure {
         .map(|r| r.summary.overshoot.unwrap_or(f64::NAN))
         .collect();
     let mut rise_panel = Panel::new("Rise time (ms)").trace(
-        Trace::new("digital PD (firmware)", rates.clone(), rise).style(LineStyle::LinePoints),
+        Curve::new("digital PD (firmware)", rates.clone(), rise).style(LineStyle::LinePoints),
     );
     if let Some(a) = sweep.analog.rise_time {
         rise_panel = rise_panel.h_line(RefLine::new(a * 1e3, "analog PD of Fig. 1"));
     }
     let mut os_panel = Panel::new("Overshoot (%)")
-        .trace(Trace::new("digital PD (firmware)", rates, os).style(LineStyle::LinePoints));
+        .trace(Curve::new("digital PD (firmware)", rates, os).style(LineStyle::LinePoints));
     if let Some(a) = sweep.analog.overshoot {
         os_panel = os_panel.h_line(RefLine::new(a, "analog PD of Fig. 1"));
     }
@@ -355,14 +355,14 @@ pub fn grasp_figure(g: &GraspRun) -> NamedFigure {
     )
     .panel(
         Panel::new("Force (N)")
-            .trace(Trace::new(
+            .trace(Curve::new(
                 "force",
                 g.trace.time.clone(),
                 g.trace.force.clone(),
             ))
             .setpoint(g.target, "target"),
     )
-    .panel(Panel::new("Rate signal (V)").trace(Trace::new(
+    .panel(Panel::new("Rate signal (V)").trace(Curve::new(
         "PVDF rate",
         g.trace.time.clone(),
         g.trace.rate_signal.clone(),
@@ -417,10 +417,10 @@ pub fn plant_fit(app: &Apparatus) -> Result<NamedFigure> {
     .panel(
         Panel::new("Force signal (mV)")
             .trace(
-                Trace::new("simulated record", s.time.clone(), mv(&s.data))
+                Curve::new("simulated record", s.time.clone(), mv(&s.data))
                     .style(LineStyle::Points),
             )
-            .trace(Trace::new(
+            .trace(Curve::new(
                 "fitted eq. (1) model",
                 s.time.clone(),
                 mv(&s.model),

@@ -8,8 +8,8 @@ use piezogrip_lti::{
     margins, root_locus, step_info,
 };
 use piezogrip_plot::{
-    Band, BodePlot, BodeTrace, GainMargin, HeatMap, Histogram, HistogramSeries, LinePlot,
-    LineStyle, Locus, Margins, Panel, PhaseMargin, PointMarker, RefLine, RootLocusPlot, Trace,
+    Band, BodePlot, BodeTrace, Curve, GainMargin, HeatMap, Histogram, HistogramSeries, LinePlot,
+    LineStyle, Locus, Margins, Panel, PhaseMargin, PointMarker, RefLine, RootLocusPlot,
 };
 use piezogrip_thesis::numbers::experiments::{OPEN_LOOP_HIGH, OPEN_LOOP_SATURATION_TIME};
 use piezogrip_thesis::{ForceLoop, LoopKind, STEP_FORCE, TEST1, TEST2};
@@ -42,7 +42,7 @@ fn closed_loop_panel(fl: &ForceLoop, t_end: f64, title: &str) -> Result<Panel> {
     let (f0, f1) = STEP_FORCE;
     Ok(Panel::new("Force (N)")
         .title(title)
-        .trace(Trace::new(
+        .trace(Curve::new(
             format!("K = {}, ℓ = {}", fl.gain, fl.rate_gain),
             t,
             newtons(y),
@@ -171,17 +171,17 @@ pub fn fig19(plant: &TransferFunction) -> Result<NamedFigure> {
                 "a) exponential component {:.4}/(s + {b1:.0})",
                 b_exp
             ))
-            .trace(Trace::new("exponential", t.clone(), exp)),
+            .trace(Curve::new("exponential", t.clone(), exp)),
     )
     .panel(
         Panel::new("Force signal (mV)")
             .title(format!("b) integral component {a_int:.5}/s"))
-            .trace(Trace::new("integral", t.clone(), int)),
+            .trace(Curve::new("integral", t.clone(), int)),
     )
     .panel(
         Panel::new("Force signal (mV)")
             .title(format!("c) sum, G₂(s) = {}", zpk_label(&g2)))
-            .trace(Trace::new("exponential + integral", t, sum)),
+            .trace(Curve::new("exponential + integral", t, sum)),
     );
     Ok(NamedFigure::new(
         "fig19",
@@ -202,11 +202,11 @@ pub fn fig20(plant: &TransferFunction) -> Result<NamedFigure> {
     let t = open_loop_time(n);
     let (_, full) = step_series(plant, 1e3 * volts, OPEN_LOOP_SATURATION_TIME, n)?;
     let mut panel =
-        Panel::new("Force signal (mV)").trace(Trace::new("G(s), eq. (3)", t.clone(), full));
+        Panel::new("Force signal (mV)").trace(Curve::new("G(s), eq. (3)", t.clone(), full));
     let precursor = components(plant).ok();
     if let Some((g2, ..)) = &precursor {
         let (_, sum) = step_series(g2, 1e3 * volts, OPEN_LOOP_SATURATION_TIME, n)?;
-        panel = panel.trace(Trace::new("G₂(s), eq. (2)", t, sum).style(LineStyle::Dashed));
+        panel = panel.trace(Curve::new("G₂(s), eq. (2)", t, sum).style(LineStyle::Dashed));
     }
     let level = 1e3 * OPEN_LOOP_HIGH.level;
     let panel = panel.h_line(RefLine::new(
@@ -248,7 +248,7 @@ pub fn sensor(rate: &TransferFunction) -> Result<NamedFigure> {
         "Time (µs)",
     )
     .panel(
-        Panel::new("Rate signal (V per V of force signal)").trace(Trace::new(
+        Panel::new("Rate signal (V per V of force signal)").trace(Curve::new(
             "R(s), unit step",
             t_us,
             y,
@@ -565,7 +565,7 @@ pub fn sweep_map(
         "Rate gain ℓ",
         "Rise time 10–90 % (ms)",
     )
-    .overlay(Trace::new("zero-overshoot edge", ek, el))
+    .overlay(Curve::new("zero-overshoot edge", ek, el))
     .point(PointMarker::new(
         format!(
             "optimum K = {:.0}, ℓ = {:.1}",

@@ -10,7 +10,7 @@
 use crate::error::Result;
 use piezogrip_lti::search::{self, Scale, Steps};
 use piezogrip_lti::{
-    Poly, StepInfoOptions, StepModel, Trace, TransferFunction, check_settles, default_grid,
+    Poly, Sampled, StepInfoOptions, StepModel, TransferFunction, check_settles, default_grid,
     dominant_pair, locus_features, margins, stability_range,
 };
 use piezogrip_thesis::numbers::{experiments, linear};
@@ -239,7 +239,7 @@ impl Case {
             .ok_or_else(|| self.failure.clone().unwrap_or_default())?;
         let grid = default_grid(&self.model).map_err(|e| short(&e))?;
         let y = self.model.sample(grid.dt(), grid.len());
-        Trace::on_grid(&grid, &y, &self.model)
+        Sampled::on_grid(&grid, &y, &self.model)
             .and_then(|t| t.step_info(yf, opts))
             .map_err(|e| short(&e))
     }

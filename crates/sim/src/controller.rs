@@ -1,7 +1,7 @@
 //! The controller as a pluggable block: the analog PD loops of Figures 1 and 23, an open-loop
 //! voltage source, and the firmware's digital controller in the loop.
 //!
-//! Every plant step the engine calls [`Controller::control`] with the time, the reference r (V at
+//! Every plant step the engine calls [`LoopController::control`] with the time, the reference r (V at
 //! the adder) and the plant's readings at that instant; the controller returns the [`Control`] to
 //! apply during the next step. Analog controllers compute every step (their op-amps are far
 //! faster than the 20 µs step); the digital one samples at its own period and holds.
@@ -22,7 +22,7 @@ pub struct Control {
 }
 
 /// A controller block.
-pub trait Controller {
+pub trait LoopController {
     /// A short name for tables ("fig1 K=300 ℓ=25").
     fn name(&self) -> String;
     /// The command for the step starting at `time` (s), with reference `reference` (V at the adder)
@@ -92,7 +92,7 @@ impl AnalogPd {
     }
 }
 
-impl Controller for AnalogPd {
+impl LoopController for AnalogPd {
     fn name(&self) -> String {
         format!("{} K={} ℓ={}", self.kind.name(), self.gain, self.rate_gain)
     }
@@ -115,7 +115,7 @@ pub struct OpenLoop {
     pub voltage: Reference,
 }
 
-impl Controller for OpenLoop {
+impl LoopController for OpenLoop {
     fn name(&self) -> String {
         "open loop".into()
     }
@@ -223,7 +223,7 @@ impl Firmware {
     }
 }
 
-impl Controller for Firmware {
+impl LoopController for Firmware {
     fn name(&self) -> String {
         self.label.clone()
     }

@@ -10,7 +10,7 @@
 //! Allocation: the trace and the force record are reserved up front for the whole run; the loop
 //! only pushes into them.
 
-use crate::controller::{Control, Controller};
+use crate::controller::{Control, LoopController};
 use crate::error::{Error, Result};
 use crate::summary::{ForceRecord, IMPACT_THRESHOLD, Summary};
 use crate::trace::Trace;
@@ -53,7 +53,7 @@ pub struct RunSpec {
 }
 
 /// Runs `controller` on the apparatus.
-pub fn simulate<C: Controller + ?Sized>(
+pub fn simulate<C: LoopController + ?Sized>(
     apparatus: &Apparatus,
     spec: &RunSpec,
     controller: &mut C,

@@ -3,7 +3,7 @@
 //! Read this first. [`piezogrip_plant::Plant`] is the apparatus; this crate closes the loop
 //! around it and runs the thesis's experiments:
 //!
-//! - [`controller`]: the [`Controller`] trait and its blocks — the analog PD of Figure 1 and of
+//! - [`controller`]: the [`LoopController`] trait and its blocks — the analog PD of Figure 1 and of
 //!   Figure 23 ([`AnalogPd`]), an open-loop voltage source ([`OpenLoop`]), and the firmware's
 //!   digital controller at its own sample period ([`Firmware`], software in the loop);
 //! - [`engine`]: [`simulate`] — plant at `dt` (20 µs), controller every step, trace recorded
@@ -31,7 +31,7 @@ pub mod slip;
 pub mod summary;
 pub mod trace;
 
-pub use controller::{AnalogPd, Control, Controller, Firmware, OpenLoop};
+pub use controller::{AnalogPd, Control, Firmware, LoopController, OpenLoop};
 pub use engine::{Run, RunSpec, simulate};
 pub use error::{Error, Result};
 pub use experiments::{EXPERIMENT_GROUPS, experiments, experiments_with_progress};

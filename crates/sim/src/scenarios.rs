@@ -7,7 +7,7 @@
 //! | `force-step` | §4.2, Figs. 27–28 | the 0.45 N → 2.7 N closed-loop step, starting in contact at 0.45 N |
 //! | `impact` | §4.2, Fig. 29 | the wide-open gripper closes onto the object under the same loop |
 
-use crate::controller::{AnalogPd, Controller, Firmware, OpenLoop};
+use crate::controller::{AnalogPd, Firmware, LoopController, OpenLoop};
 use crate::engine::{Run, RunSpec, simulate};
 use crate::error::{Error, Result};
 use crate::summary::{ForceRecord, StepMetrics, Summary};
@@ -208,7 +208,7 @@ enum Chosen {
     Firmware(Box<Firmware>),
 }
 
-impl Controller for Chosen {
+impl LoopController for Chosen {
     fn name(&self) -> String {
         match self {
             Chosen::Analog(c) => c.name(),

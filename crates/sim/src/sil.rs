@@ -9,7 +9,7 @@
 //!   reports the state transitions and the contact-detection latency (firmware detection time
 //!   minus the plant's first contact).
 
-use crate::controller::{Control, Controller, firmware_drive};
+use crate::controller::{Control, LoopController, firmware_drive};
 use crate::engine::{RunSpec, simulate};
 use crate::error::{Error, Result};
 use crate::scenarios::{ControllerChoice, Scenario, ScenarioOptions, run_scenario};
@@ -240,7 +240,7 @@ struct GraspBlock {
     full_scale: f64,
 }
 
-impl Controller for GraspBlock {
+impl LoopController for GraspBlock {
     fn name(&self) -> String {
         "firmware grasp sequencer".into()
     }

@@ -2,7 +2,7 @@
 //!
 //! Computed from the force at every integrator step ([`ForceRecord`]), whatever
 //! `record_interval` the trace is recorded at, by `piezogrip-lti`'s step metrics (python-control's
-//! `step_info` definitions, [`Trace::record_step_info`]) on the force in newtons, with the force
+//! `step_info` definitions, [`Sampled::record_step_info`]) on the force in newtons, with the force
 //! just before the step as the initial value (MATLAB's `yinit`):
 //! - `final_force`: mean force over the last 5 % of the run (a level, not a final value, when the
 //!   run has not settled);
@@ -28,7 +28,7 @@
 //! - `impacts` / `contact_losses`: transitions into contact (force above 20 mN) and out of it;
 //! - `max_motor_current`: the largest |armature current| (A) at any step.
 
-use piezogrip_lti::{RecordStep, StepInfo, StepInfoOptions, Tail, Trace};
+use piezogrip_lti::{RecordStep, Sampled, StepInfo, StepInfoOptions, Tail};
 use serde::Serialize;
 
 /// Contact force above which a touch counts as an impact, N.
@@ -117,9 +117,9 @@ impl ForceRecord {
     }
 
     /// The record from the sample before the step on, as a uniform lti trace.
-    fn after(&self, step_time: f64) -> Option<(Trace<'_>, f64)> {
+    fn after(&self, step_time: f64) -> Option<(Sampled<'_>, f64)> {
         let k0 = self.pre_step(step_time);
-        let t = Trace::uniform(k0 as f64 * self.dt, self.dt, &self.force[k0..]).ok()?;
+        let t = Sampled::uniform(k0 as f64 * self.dt, self.dt, &self.force[k0..]).ok()?;
         Some((t, self.force[k0]))
     }
 

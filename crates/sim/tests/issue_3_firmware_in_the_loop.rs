@@ -83,7 +83,7 @@ fn adapter_maps_the_firmware_onto_the_analog_law() {
     use piezogrip_firmware::units::Seconds;
     use piezogrip_firmware::{ControllerConfig, Law};
     use piezogrip_plant::Readings;
-    use piezogrip_sim::{AnalogPd, Controller, Firmware};
+    use piezogrip_sim::{AnalogPd, Firmware, LoopController};
     let app = Apparatus::rhino_xr1();
     for (law, kind) in [(Law::Fig1, LoopKind::Fig1), (Law::Fig23, LoopKind::Fig23)] {
         let cfg = ControllerConfig {

@@ -1,7 +1,7 @@
 //! Evaluating one pair of gains on the linear model.
 
 use crate::problem::{Constraint, Objective, Problem};
-use piezogrip_lti::{StepModel, Trace, check_settles, default_grid, margins};
+use piezogrip_lti::{Sampled, StepModel, check_settles, default_grid, margins};
 use piezogrip_thesis::ForceLoop;
 
 /// Step metrics and constraint quantities of the loop at one `(K, ℓ)`.
@@ -122,7 +122,7 @@ fn try_evaluate(problem: &Problem, gain: f64, rate_gain: f64) -> Result<Metrics,
     let grid = default_grid(&model).map_err(fail(true))?;
     let (dt, n) = (grid.dt(), grid.len());
     let y = model.sample(dt, n);
-    let info = Trace::on_grid(&grid, &y, &model)
+    let info = Sampled::on_grid(&grid, &y, &model)
         .and_then(|tr| tr.step_info(yf, &problem.step_info))
         .map_err(fail(true))?;
     // ∫|1 − y/y∞| dt, trapezoidal on the grid; the grid ends when the error is ~1e-4, so the

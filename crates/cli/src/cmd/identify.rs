@@ -7,7 +7,7 @@ use piezogrip_ident::{
     Column, CsvOptions, Method, PlantFitOptions, SensorFitOptions, Series, StepOptions, StepRecord,
     fit_plant, fit_rate_sensor_with_progress, read_csv,
 };
-use piezogrip_plot::{LinePlot, LineStyle, Panel, Trace};
+use piezogrip_plot::{Curve, LinePlot, LineStyle, Panel};
 use std::path::Path;
 
 pub fn run(c: IdentifyCommand) -> Result<()> {
@@ -85,15 +85,15 @@ fn fit_figure(title: &str, series: &[Series]) -> piezogrip_plot::Figure {
         };
         data = data
             .trace(
-                Trace::new(format!("data{tag}"), s.time.clone(), s.data.clone())
+                Curve::new(format!("data{tag}"), s.time.clone(), s.data.clone())
                     .style(LineStyle::Points),
             )
-            .trace(Trace::new(
+            .trace(Curve::new(
                 format!("model{tag}"),
                 s.time.clone(),
                 s.model.clone(),
             ));
-        resid = resid.trace(Trace::new(
+        resid = resid.trace(Curve::new(
             format!("residual{tag}"),
             s.time.clone(),
             s.residual.clone(),

@@ -9,7 +9,7 @@ use crate::error::{CliError, Result, failure, usage};
 use crate::output::{Format, Sink, json};
 use piezogrip_plant::reference::THESIS_STEP;
 use piezogrip_plant::{Apparatus, PowerStageKind, Reference};
-use piezogrip_plot::{LinePlot, Panel, RefLine, Trace as PlotTrace};
+use piezogrip_plot::{Curve, LinePlot, Panel, RefLine};
 use piezogrip_sim::{ControllerChoice, ScenarioOptions, run_scenario};
 use std::path::Path;
 
@@ -110,10 +110,10 @@ fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
         let mut fig = LinePlot::new("Grasp sequence on the simulated gripper", "Time (s)")
             .panel(
                 Panel::new("Force (N)")
-                    .trace(PlotTrace::new("force", t.clone(), g.trace.force.clone()))
+                    .trace(Curve::new("force", t.clone(), g.trace.force.clone()))
                     .setpoint(g.target, "target"),
             )
-            .panel(Panel::new("Rate signal (V)").trace(PlotTrace::new(
+            .panel(Panel::new("Rate signal (V)").trace(Curve::new(
                 "PVDF rate",
                 t.clone(),
                 g.trace.rate_signal.clone(),
@@ -192,7 +192,7 @@ pub fn digital(a: DigitalArgs) -> Result<()> {
             .map(|r| r.summary.rise_time.map_or(f64::NAN, |v| v * 1e3))
             .collect();
         let mut panel =
-            Panel::new("Rise time (ms)").trace(PlotTrace::new("digital PD (firmware)", rs, rise));
+            Panel::new("Rise time (ms)").trace(Curve::new("digital PD (firmware)", rs, rise));
         if let Some(ra) = s.analog.rise_time {
             panel = panel.h_line(RefLine::new(ra * 1e3, "analog PD"));
         }
@@ -488,22 +488,19 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     let out = run_scenario(&apparatus, scenario, &options).map_err(sim_error)?;
     if let Some(path) = &a.plot.plot {
         let t = &out.trace.time;
-        let mut force = Panel::new("Force (N)").trace(PlotTrace::new(
-            "force",
-            t.clone(),
-            out.trace.force.clone(),
-        ));
+        let mut force =
+            Panel::new("Force (N)").trace(Curve::new("force", t.clone(), out.trace.force.clone()));
         if out.summary.setpoint.is_some_and(|s| s > 0.0) {
             force = force.setpoint(out.summary.setpoint.unwrap_or(0.0), "setpoint");
         }
         let mut fig = LinePlot::new(format!("Simulated {}", out.scenario), "Time (s)")
             .panel(force)
-            .panel(Panel::new("Drive u (V)").trace(PlotTrace::new(
+            .panel(Panel::new("Drive u (V)").trace(Curve::new(
                 "control",
                 t.clone(),
                 out.trace.control.clone(),
             )))
-            .panel(Panel::new("Motor current (A)").trace(PlotTrace::new(
+            .panel(Panel::new("Motor current (A)").trace(Curve::new(
                 "current",
                 t.clone(),
                 out.trace.motor_current.clone(),

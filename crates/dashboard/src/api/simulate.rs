@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::params::{Bounds, Params, RATE_GAIN};
 use axum::extract::{RawQuery, State};
 use axum::response::{IntoResponse, Response};
-use piezogrip_plot::{LinePlot, Panel, RefLine, Size, Trace};
+use piezogrip_plot::{Curve, LinePlot, Panel, RefLine, Size};
 use piezogrip_sim::{ControllerChoice, Outcome, Scenario, ScenarioOptions, run_scenario};
 use piezogrip_thesis::LoopKind;
 use serde_json::json;
@@ -295,9 +295,9 @@ fn thin(t: &[f64], y: &[f64], buckets: usize) -> (Vec<f64>, Vec<f64>) {
     (tt, yy)
 }
 
-fn thinned(label: &str, t: &[f64], y: &[f64]) -> Trace {
+fn thinned(label: &str, t: &[f64], y: &[f64]) -> Curve {
     let (t, y) = thin(t, y, TRACE_BUCKETS);
-    Trace::new(label, t, y)
+    Curve::new(label, t, y)
 }
 
 pub(super) async fn simulate_svg(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
