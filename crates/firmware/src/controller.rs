@@ -262,7 +262,17 @@ impl ForceController {
     #[inline]
     pub fn update(&mut self, readings: Readings) -> Output {
         let reference = self.ramp.advance();
-        self.step(readings, reference, None)
+        self.step(readings, reference, None, 0.0)
+    }
+
+    /// One closed-loop sample as [`Self::update`], with `bias` (V; NaN gives 0) added to the
+    /// law's output before saturation: an outer loop's term, e.g. the grasp sequencer's integral
+    /// action. `Output::control` includes it.
+    #[inline]
+    pub fn update_with_bias(&mut self, readings: Readings, bias: Volts<f32>) -> Output {
+        let reference = self.ramp.advance();
+        let b = if bias.0.is_nan() { 0.0 } else { bias.0 };
+        self.step(readings, reference, None, b)
     }
 
     /// One open-loop sample: condition and supervise as in [`Self::update`], but command the motor
@@ -271,11 +281,17 @@ impl ForceController {
     pub fn update_open_loop(&mut self, readings: Readings, command: Volts<f32>) -> Output {
         let reference = self.ramp.current();
         let u = if command.0.is_nan() { 0.0 } else { command.0 };
-        self.step(readings, reference, Some(u))
+        self.step(readings, reference, Some(u), 0.0)
     }
 
     #[inline]
-    fn step(&mut self, readings: Readings, reference: f32, command: Option<f32>) -> Output {
+    fn step(
+        &mut self,
+        readings: Readings,
+        reference: f32,
+        command: Option<f32>,
+        bias: f32,
+    ) -> Output {
         self.last_gauge = readings.strain_gauge.0;
         let c = self
             .conditioner
@@ -295,7 +311,8 @@ impl ForceController {
                     reference,
                     c.force_signal,
                     rate,
-                ) + self.bump;
+                ) + self.bump
+                    + bias;
                 self.bump *= self.bump_decay;
                 u
             }

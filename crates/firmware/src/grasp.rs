@@ -138,15 +138,41 @@ pub struct GraspConfig {
     /// Rate spikes in the first part of Approach are ignored for this long, s, ≥ 0 (the motor's
     /// start-up jerk shakes the film). Default 10 ms.
     pub contact_blanking: Seconds<f32>,
-    /// The force is "at the target" within this, N, > 0. Default 0.1 N (4.4 mV at the adder).
+    /// The force is "at the target" while every sample is within this, N, > 0, … Default 0.1 N
+    /// (4.4 mV at the adder; 14 σ of the gauge's 7 mN noise, so a noisy sample never restarts
+    /// the settle window). Also the zone in which the integral action integrates.
     pub tolerance: Newtons<f32>,
-    /// … for this long, s, ≥ 0, before Hold. Default 50 ms.
+    /// … and the mean force over the settle window is within this fraction of the target, in
+    /// (0, 1). Default 0.01: half the 2 % force-accuracy contract (issue 13), and for a 0.5 N
+    /// target (5 mN) still 5 σ of the 50-sample mean of the gauge's noise (7 mN / √50).
+    pub tolerance_fraction: f32,
+    /// … for this long, s, ≥ 0, before Hold. Default 50 ms. Also the time constant of the
+    /// force filter that watches the hold band.
     pub settle_time: Seconds<f32>,
+    /// Integral action of ForceControl, V per N·s, finite, ≥ 0 (0: the thesis's P + rate law
+    /// alone). The self-locking gear and the motor's friction need a few tenths of a volt before
+    /// the jaws move, which the proportional term gives only with an error of ~0.1 N
+    /// (0.3 V / 6.6 V per N at K = 300): the integral supplies that voltage with the error
+    /// driven to zero. It integrates only within `tolerance` of the target and while the output
+    /// is not saturated in the same direction (no windup on the approach), is bounded by
+    /// `integral_limit`, is frozen (kept) in Hold, and reset by every new goal. Default
+    /// 2000 V per N·s: 1 V within 0.1 s at 5 mN (1 % of 0.5 N).
+    pub integral_gain: f32,
+    /// The integral integrates only while the force is within this of the target, N, > 0
+    /// (not during the rise from contact, so it does not wind up there). Default 0.3 N.
+    pub integral_zone: Newtons<f32>,
+    /// Bound on the integral term, V, in [0, output limit]. Default 3 V: an order above the
+    /// friction it compensates, a fifth of the ±15 V rails.
+    pub integral_limit: Volts<f32>,
     /// ForceControl gives up (`stalled`) after this long without settling, s, > 0. Default 2 s.
     pub force_timeout: Seconds<f32>,
-    /// Hold resumes regulation when the force leaves target ± this, N, ≥ `tolerance`.
-    /// Default 0.3 N.
+    /// Hold resumes regulation when a force sample leaves target ± this, N, ≥ `tolerance`
+    /// (a knock). Default 0.3 N.
     pub hold_band: Newtons<f32>,
+    /// … or when the filtered force (time constant `settle_time`) leaves target ± this fraction
+    /// of it, in [`tolerance_fraction`](Self::tolerance_fraction), 1): the object's relaxation
+    /// under a motor that is off. Default 0.015 (inside the 2 % contract).
+    pub hold_fraction: f32,
     /// Opening duty during Release, in (0, 1]. Default 0.5.
     pub release_duty: f32,
     /// Release lasts this long, s, > 0 (no position sensor: the jaws open for a set time).
@@ -166,9 +192,14 @@ impl Default for GraspConfig {
             contact_force: Newtons(0.3),
             contact_blanking: Seconds(0.01),
             tolerance: Newtons(0.1),
+            tolerance_fraction: 0.01,
             settle_time: Seconds(0.05),
+            integral_gain: 100.0,
+            integral_zone: Newtons(0.3),
+            integral_limit: Volts(3.0),
             force_timeout: Seconds(2.0),
             hold_band: Newtons(0.3),
+            hold_fraction: 0.015,
             release_duty: 0.5,
             release_time: Seconds(0.5),
             reflex: ReflexConfig::default(),
@@ -199,6 +230,27 @@ impl GraspConfig {
         positive("force_timeout", self.force_timeout.0)?;
         let band = positive("hold_band", self.hold_band.0)?;
         at_least("hold_band", band, tol)?;
+        let tf = positive("tolerance_fraction", self.tolerance_fraction)?;
+        if tf >= 1.0 {
+            return Err(Error::AboveMaximum {
+                name: "tolerance_fraction",
+                value: tf,
+                max: 1.0,
+            });
+        }
+        let hf = positive("hold_fraction", self.hold_fraction)?;
+        at_least("hold_fraction", hf, tf)?;
+        if hf >= 1.0 {
+            return Err(Error::AboveMaximum {
+                name: "hold_fraction",
+                value: hf,
+                max: 1.0,
+            });
+        }
+        non_negative("integral_gain", self.integral_gain)?;
+        positive("integral_zone", self.integral_zone.0)?;
+        let il = non_negative("integral_limit", self.integral_limit.0)?;
+        at_most("integral_limit", il, self.controller.output.limit.0)?;
         let duty = positive("release_duty", self.release_duty)?;
         at_most("release_duty", duty, 1.0)?;
         positive("release_time", self.release_time.0)?;
@@ -221,7 +273,24 @@ pub struct Grasp {
     contact_rate: f32,
     contact_force: f32,
     tolerance: f32,
+    tolerance_fraction: f32,
     hold_band: f32,
+    hold_fraction: f32,
+    /// Integral gain × sample period, V per N.
+    integral_step: f32,
+    integral_limit: f32,
+    integral_zone: f32,
+    /// Motor voltage rails, V.
+    output_limit: f32,
+    /// The integral term, V.
+    integral: f32,
+    /// Sum of the force errors over the present settle window, N.
+    settle_sum: f32,
+    /// Samples in the present settle window.
+    settle_count: u32,
+    /// The force filter watching the hold band, N, and its per-sample weight.
+    hold_force: f32,
+    hold_alpha: f32,
     approach_timeout_us: u64,
     blanking_us: u64,
     settle_us: u64,
@@ -251,7 +320,22 @@ impl Grasp {
             contact_rate: config.contact_force_rate * ADDER_VOLTS_PER_NEWTON * RATE_SENSOR_SLOPE,
             contact_force: config.contact_force.0,
             tolerance: config.tolerance.0,
+            tolerance_fraction: config.tolerance_fraction,
             hold_band: config.hold_band.0,
+            hold_fraction: config.hold_fraction,
+            integral_step: config.integral_gain * config.controller.sample_period.0,
+            integral_limit: config.integral_limit.0,
+            integral_zone: config.integral_zone.0,
+            output_limit: config.controller.output.limit.0,
+            integral: 0.0,
+            settle_sum: 0.0,
+            settle_count: 0,
+            hold_force: 0.0,
+            hold_alpha: if config.settle_time.0 > 0.0 {
+                1.0 - Float::exp(-config.controller.sample_period.0 / config.settle_time.0)
+            } else {
+                1.0
+            },
             approach_timeout_us: micros(config.approach_timeout),
             blanking_us: micros(config.contact_blanking),
             settle_us: micros(config.settle_time),
@@ -303,6 +387,7 @@ impl Grasp {
         self.status.stalled = false;
         self.status.reached_goal = false;
         self.settle_since = None;
+        self.integral = 0.0;
         match self.status.state {
             GraspState::Contact
             | GraspState::ForceControl
@@ -328,6 +413,7 @@ impl Grasp {
         self.status.timeout = None;
         self.status.stalled = false;
         self.status.reached_goal = false;
+        self.integral = 0.0;
         self.enter(GraspState::Release, None);
         Ok(())
     }
@@ -400,10 +486,12 @@ impl Grasp {
             GraspState::Approach => self
                 .controller
                 .update_open_loop(readings, Volts(self.approach_u)),
-            GraspState::Contact
-            | GraspState::ForceControl
-            | GraspState::Lift
-            | GraspState::Place => self.controller.update(readings),
+            GraspState::ForceControl => self
+                .controller
+                .update_with_bias(readings, Volts(self.integral)),
+            GraspState::Contact | GraspState::Lift | GraspState::Place => {
+                self.controller.update(readings)
+            }
             GraspState::Release => self
                 .controller
                 .update_open_loop(readings, Volts(self.release_u)),
@@ -420,7 +508,8 @@ impl Grasp {
             return out;
         }
 
-        let error = (out.force - self.status.target.0).abs();
+        let signed = self.status.target.0 - out.force;
+        let error = signed.abs();
         match self.status.state {
             GraspState::Approach => {
                 let spike = elapsed >= self.blanking_us && out.rate >= self.contact_rate;
@@ -439,11 +528,25 @@ impl Grasp {
                 self.enter(GraspState::ForceControl, Some(now));
             }
             GraspState::ForceControl => {
+                self.integrate(signed, out.control);
                 if error <= self.tolerance && self.controller.setpoint_settled() {
+                    if self.settle_since.is_none() {
+                        self.settle_sum = 0.0;
+                        self.settle_count = 0;
+                    }
                     let settled_from = *self.settle_since.get_or_insert(now);
+                    self.settle_sum += signed;
+                    self.settle_count = self.settle_count.saturating_add(1);
                     if now.saturating_sub(settled_from) >= self.settle_us {
-                        self.status.reached_goal = true;
-                        self.enter(GraspState::Hold, Some(now));
+                        let mean = self.settle_sum / self.settle_count as f32;
+                        if mean.abs() <= self.tolerance_fraction * self.status.target.0 {
+                            self.status.reached_goal = true;
+                            self.hold_force = self.status.target.0 - mean;
+                            self.enter(GraspState::Hold, Some(now));
+                        } else {
+                            // On average still off: a fresh window (the integral works on).
+                            self.settle_since = None;
+                        }
                     }
                 } else {
                     self.settle_since = None;
@@ -455,7 +558,9 @@ impl Grasp {
                 }
             }
             GraspState::Hold => {
-                if error > self.hold_band {
+                self.hold_force += self.hold_alpha * (out.force - self.hold_force);
+                let drift = (self.hold_force - self.status.target.0).abs();
+                if error > self.hold_band || drift > self.hold_fraction * self.status.target.0 {
                     self.settle_since = None;
                     self.enter(GraspState::ForceControl, Some(now));
                 }
@@ -472,6 +577,25 @@ impl Grasp {
             | GraspState::Place => {}
         }
         out
+    }
+
+    /// One step of the integral action (see [`GraspConfig::integral_gain`]): within
+    /// `tolerance` of the target only, not further into a saturated output, bounded.
+    fn integrate(&mut self, error: f32, control: f32) {
+        if !error.is_finite() || error.abs() > self.integral_zone {
+            return;
+        }
+        let pushing_on = (control >= self.output_limit && error > 0.0)
+            || (control <= -self.output_limit && error < 0.0);
+        if !pushing_on {
+            self.integral = (self.integral + self.integral_step * error)
+                .clamp(-self.integral_limit, self.integral_limit);
+        }
+    }
+
+    /// The integral term of ForceControl, V.
+    pub fn integral(&self) -> f32 {
+        self.integral
     }
 
     fn enter(&mut self, state: GraspState, now: Option<u64>) {
@@ -741,6 +865,98 @@ mod tests {
         assert_eq!(g.status().slip_count, 8);
     }
 
+    /// Contact at 0 ms, ForceControl from 1 ms (as `new_target_while_holding`).
+    fn regulating(target: f32, force: f32) -> Grasp {
+        let mut g = grasp();
+        g.start(Newtons(target)).unwrap();
+        g.update(at(0, 0.5, 0.0));
+        g.update(at(1, force, 0.0));
+        assert_eq!(g.state(), GraspState::ForceControl);
+        g
+    }
+
+    #[test]
+    fn integral_action_builds_within_its_zone_is_bounded_and_reset_by_a_new_goal() {
+        // 0.2 N short of 2.7 N (inside the 0.3 N zone, outside the 0.1 N tolerance): the
+        // integral grows 100 V/(N·s) × 1 ms × 0.2 N = 0.02 V per sample.
+        let mut g = regulating(2.7, 2.5);
+        for k in 2..102 {
+            g.update(at(k, 2.5, 0.0));
+        }
+        assert!((g.integral() - 2.0).abs() < 2e-3, "{}", g.integral());
+        // It enters the next output: u = 300·0.022·0.2 + integral (film still, rate 0).
+        let out = g.update(at(102, 2.5, 0.0));
+        assert!(
+            (out.control - (1.32 + 2.0)).abs() < 5e-3,
+            "u = {}",
+            out.control
+        );
+        // Bounded at the 3 V limit.
+        for k in 103..400 {
+            g.update(at(k, 2.5, 0.0));
+        }
+        assert_eq!(g.integral(), 3.0);
+        assert_eq!(g.state(), GraspState::ForceControl);
+        // A new goal starts it from zero.
+        g.start(Newtons(2.0)).unwrap();
+        assert_eq!(g.integral(), 0.0);
+        // 0.5 N off (outside the zone, the rise from contact): nothing integrates.
+        let mut g = regulating(2.7, 2.2);
+        for k in 2..200 {
+            g.update(at(k, 2.2, 0.0));
+        }
+        assert_eq!(g.integral(), 0.0);
+    }
+
+    #[test]
+    fn hold_needs_the_window_mean_within_one_percent_of_the_target() {
+        // 2.65 N: every sample within the 0.1 N tolerance, but 1.9 % off on average (> 1 %).
+        let mut g = regulating(2.7, 2.65);
+        for k in 2..300 {
+            g.update(at(k, 2.65, 0.0));
+            assert_eq!(g.state(), GraspState::ForceControl, "k = {k}");
+        }
+        // 2.69 N: 0.37 % off. The settle window restarts at most once: Hold within 2 × 50 ms.
+        let mut held_at = None;
+        for k in 300..402 {
+            g.update(at(k, 2.69, 0.0));
+            if g.state() == GraspState::Hold {
+                held_at = Some(k);
+                break;
+            }
+        }
+        let k = held_at.expect("Hold within two settle windows");
+        assert!((350..=401).contains(&k), "Hold at {k} ms");
+        assert!(g.status().reached_goal);
+    }
+
+    #[test]
+    fn hold_resumes_when_the_filtered_force_drifts_past_its_fraction_of_the_target() {
+        let mut g = regulating(2.7, 2.7);
+        for k in 2..60 {
+            g.update(at(k, 2.7, 0.0));
+        }
+        assert_eq!(g.state(), GraspState::Hold);
+        // 1 % low, inside the 1.5 % hold fraction: held for a second, motor off.
+        for k in 60..1060 {
+            let out = g.update(at(k, 2.673, 0.0));
+            assert_eq!(g.state(), GraspState::Hold, "k = {k}");
+            assert_eq!(out.duty.get(), 0.0);
+        }
+        // 2.2 % low (0.06 N, well inside the 0.3 N knock band): the 50 ms filter, settled at
+        // 2.673 N, crosses 2.7 × 0.985 = 2.6595 N after 50 ms × ln(0.033/0.0195) = 26 ms.
+        let mut resumed = None;
+        for k in 1060..1200 {
+            g.update(at(k, 2.64, 0.0));
+            if g.state() == GraspState::ForceControl {
+                resumed = Some(k - 1060);
+                break;
+            }
+        }
+        let n = resumed.expect("regulation resumes");
+        assert!((24..=29).contains(&n), "after {n} ms");
+    }
+
     #[test]
     fn config_errors() {
         let c = GraspConfig {
@@ -766,6 +982,33 @@ mod tests {
                 ..
             })
         ));
+        let c = GraspConfig {
+            hold_fraction: 0.005,
+            ..GraspConfig::default()
+        };
+        assert!(matches!(
+            c.validate(),
+            Err(Error::BelowMinimum {
+                name: "hold_fraction",
+                ..
+            })
+        ));
+        let c = GraspConfig {
+            integral_limit: Volts(20.0),
+            ..GraspConfig::default()
+        };
+        assert!(matches!(
+            c.validate(),
+            Err(Error::AboveMaximum {
+                name: "integral_limit",
+                ..
+            })
+        ));
+        let c = GraspConfig {
+            integral_gain: f32::NAN,
+            ..GraspConfig::default()
+        };
+        assert!(c.validate().is_err());
         let c = GraspConfig {
             controller: ControllerConfig {
                 sample_period: Seconds(0.0),

@@ -350,6 +350,9 @@ impl ControllerSection {
                 step: Newtons(f(g.reflex.step)),
                 refractory: Seconds(f(g.reflex.refractory)),
             },
+            // The integral action and the relative tolerances (issue 13) are not in the
+            // gripper file yet: the firmware's defaults.
+            ..GraspConfig::default()
         }
     }
 

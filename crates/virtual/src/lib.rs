@@ -256,11 +256,15 @@ pub struct PlantView {
 /// A running virtual gripper. Dropping it stops it.
 pub struct Server {
     addr: SocketAddr,
+    /// The device loop's event queue, for clients on other streams ([`Server::serve_stream`]).
+    events: Mutex<Sender<Event>>,
+    next_id: Arc<AtomicU64>,
     stats: Arc<Stats>,
     plant: Arc<Mutex<PlantView>>,
     stop: Arc<AtomicBool>,
     threads: Vec<JoinHandle<()>>,
     failure: Arc<Mutex<Option<String>>>,
+    log: bool,
 }
 
 type ClientId = u64;
@@ -295,28 +299,6 @@ impl Server {
             return Err(Error::NotLoopback(listen));
         }
         o.apparatus.validate()?;
-        let dt = o.apparatus.simulation.dt;
-        let steps = 1.0 / (o.sample_rate * dt);
-        if !(o.sample_rate.is_finite()
-            && o.sample_rate > 0.0
-            && steps >= 1.0
-            && (steps - steps.round()).abs() < 1e-6)
-        {
-            return Err(Error::InvalidOption {
-                parameter: "sample_rate",
-                value: o.sample_rate,
-                expected: format!(
-                    "a rate whose period is a whole number of plant steps (dt = {dt} s)"
-                ),
-            });
-        }
-        if !(o.gap.is_finite() && o.gap > 0.0 && o.gap <= 0.1) {
-            return Err(Error::InvalidOption {
-                parameter: "gap",
-                value: o.gap,
-                expected: "in (0, 0.1] m".into(),
-            });
-        }
         if o.max_clients == 0 {
             return Err(Error::InvalidOption {
                 parameter: "max_clients",
@@ -324,20 +306,7 @@ impl Server {
                 expected: "at least 1".into(),
             });
         }
-        let plant = Plant::new(&o.apparatus, Initial::Open { gap: o.gap }, o.seed)?;
-        let mut device = Device::new();
-        let setup = setup_for(&o.apparatus, o.sample_rate);
-        match device.command(Command::Configure(setup), &mut NoMeter).0 {
-            Reply::Ack(_) => {}
-            Reply::Error(e) => return Err(Error::Configure(e)),
-            _ => {
-                return Err(Error::Configure(LinkError::Refused {
-                    command: CommandKind::Configure,
-                    reason: Refusal::Invalid(255),
-                }));
-            }
-        }
-        device.command(Command::TelemetryRate { every: 1 }, &mut NoMeter);
+        let rig = Rig::new(&o.apparatus, o.sample_rate, o.gap, o.seed)?;
         let listener = TcpListener::bind(listen).map_err(|source| Error::Io {
             context: "cannot listen",
             source,
@@ -355,35 +324,34 @@ impl Server {
         let view = Arc::new(Mutex::new(PlantView::default()));
         let failure = Arc::new(Mutex::new(None));
         let (tx, rx) = mpsc::channel();
+        let next_id = Arc::new(AtomicU64::new(0));
+        let log = o.log;
         let mut threads = Vec::new();
         {
-            let (stats, stop, o2) = (stats.clone(), stop.clone(), o.clone());
+            let (tx, stats, stop, o2, ids) = (
+                tx.clone(),
+                stats.clone(),
+                stop.clone(),
+                o.clone(),
+                next_id.clone(),
+            );
             threads.push(std::thread::spawn(move || {
-                accept_loop(listener, tx, stats, stop, o2)
+                accept_loop(listener, tx, stats, stop, o2, ids)
             }));
         }
         {
             let (stats, stop, view, failure) =
                 (stats.clone(), stop.clone(), view.clone(), failure.clone());
-            let every = steps.round() as u64;
             threads.push(std::thread::spawn(move || {
                 let mut d = DeviceLoop {
-                    device,
-                    plant,
-                    every,
-                    full_scale: o.apparatus.power.full_scale,
+                    rig,
                     clients: BTreeMap::new(),
                     owner: None,
                     pending: false,
                     last_status: None,
-                    contact_time: None,
-                    peak_force: 0.0,
-                    motor_stopped_at: None,
-                    last_command_duty: 0.0,
                     stats,
                     view,
                     o,
-                    samples: 0,
                 };
                 if let Err(e) = d.run(&rx, &stop) {
                     if d.o.log {
@@ -395,12 +363,57 @@ impl Server {
         }
         Ok(Self {
             addr,
+            events: Mutex::new(tx),
+            next_id,
             stats,
             plant: view,
             stop,
             threads,
             failure,
+            log,
         })
+    }
+
+    /// Serves one more client on a byte stream that is not a TCP connection (a serial port,
+    /// e.g. the master end of a pseudo-terminal pair whose other end a driver opens as
+    /// `serial:/dev/pts/N`): `reader` and `writer` are two handles of the stream; `reader`
+    /// must time out (tens of milliseconds), so that [`Server::shutdown`] is prompt. The client
+    /// is served as a TCP one (not counted against `max_clients`); it ends when the stream
+    /// reports its end or an error, or when the server stops.
+    pub fn serve_stream(
+        &mut self,
+        reader: Box<dyn Read + Send>,
+        writer: Box<dyn Write + Send>,
+    ) -> Result<(), Error> {
+        let id = self.next_id.fetch_add(1, Ordering::SeqCst) + 1;
+        let tx = self
+            .events
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone();
+        bump(&self.stats.connections);
+        let (qtx, qrx) = mpsc::channel::<Vec<u8>>();
+        let queued = Arc::new(AtomicU64::new(0));
+        if tx.send(Event::Connected(id, qtx, queued.clone())).is_err() {
+            return Err(Error::Io {
+                context: "serve a stream",
+                source: std::io::Error::other("the device loop has stopped"),
+            });
+        }
+        let (stop, stats, log) = (self.stop.clone(), self.stats.clone(), self.log);
+        self.threads.push(std::thread::spawn(move || {
+            let link = Link {
+                reader,
+                writer: Some(writer),
+                tcp: None,
+            };
+            serve_client(id, link, (qrx, &queued), &tx, &stop, &stats, log);
+            let _ = tx.send(Event::Gone(id));
+        }));
+        if self.log {
+            eprintln!("virtual gripper: client {id} on a stream");
+        }
+        Ok(())
     }
 
     /// The address it listens on (the port, when bound to port 0).
@@ -451,8 +464,8 @@ fn accept_loop(
     stats: Arc<Stats>,
     stop: Arc<AtomicBool>,
     o: ServerOptions,
+    ids: Arc<AtomicU64>,
 ) {
-    let mut next: ClientId = 0;
     let live = Arc::new(AtomicU64::new(0));
     let mut readers: Vec<JoinHandle<()>> = Vec::new();
     while !stop.load(Ordering::SeqCst) {
@@ -466,8 +479,7 @@ fn accept_loop(
                     drop(stream);
                     continue;
                 }
-                next += 1;
-                let id = next;
+                let id = ids.fetch_add(1, Ordering::SeqCst) + 1;
                 bump(&stats.connections);
                 live.fetch_add(1, Ordering::SeqCst);
                 if o.log {
@@ -483,7 +495,12 @@ fn accept_loop(
                 let (tx, stop, stats, live, log) =
                     (tx.clone(), stop.clone(), stats.clone(), live.clone(), o.log);
                 readers.push(std::thread::spawn(move || {
-                    serve_client(id, stream, (qrx, &queued), &tx, &stop, &stats, log);
+                    let Some(link) = Link::tcp(stream) else {
+                        live.fetch_sub(1, Ordering::SeqCst);
+                        let _ = tx.send(Event::Gone(id));
+                        return;
+                    };
+                    serve_client(id, link, (qrx, &queued), &tx, &stop, &stats, log);
                     live.fetch_sub(1, Ordering::SeqCst);
                     let _ = tx.send(Event::Gone(id));
                 }));
@@ -500,31 +517,57 @@ fn accept_loop(
     }
 }
 
+/// A client's byte stream: two handles, and the socket to shut down at the end (TCP).
+struct Link {
+    reader: Box<dyn Read + Send>,
+    writer: Option<Box<dyn Write + Send>>,
+    tcp: Option<TcpStream>,
+}
+
+impl Link {
+    /// A TCP connection with a 20 ms read timeout and a 2 s write timeout (`None` if the
+    /// socket cannot be cloned or configured: the client is then dropped).
+    fn tcp(stream: TcpStream) -> Option<Self> {
+        stream
+            .set_read_timeout(Some(Duration::from_millis(20)))
+            .ok()?;
+        let w = stream.try_clone().ok()?;
+        w.set_write_timeout(Some(Duration::from_secs(2))).ok()?;
+        let end = stream.try_clone().ok()?;
+        Some(Self {
+            reader: Box::new(stream),
+            writer: Some(Box::new(w)),
+            tcp: Some(end),
+        })
+    }
+}
+
 /// One connection: a writer thread drains the send queue; this thread reads and decodes.
 fn serve_client(
     id: ClientId,
-    stream: TcpStream,
+    mut link: Link,
     (queue, queued): (Receiver<Vec<u8>>, &Arc<AtomicU64>),
     tx: &Sender<Event>,
     stop: &AtomicBool,
     stats: &Stats,
     log: bool,
 ) {
-    let _ = stream.set_read_timeout(Some(Duration::from_millis(20)));
     let queued = queued.clone();
-    let writer = stream.try_clone().ok().map(|mut w| {
-        let _ = w.set_write_timeout(Some(Duration::from_secs(2)));
+    let end = link.tcp.as_ref().and_then(|t| t.try_clone().ok());
+    let writer = link.writer.take().map(|mut w| {
         std::thread::spawn(move || {
             while let Ok(bytes) = queue.recv() {
                 queued.fetch_sub(1, Ordering::Relaxed);
-                if w.write_all(&bytes).is_err() {
+                if w.write_all(&bytes).and_then(|()| w.flush()).is_err() {
                     break;
                 }
             }
-            let _ = w.shutdown(std::net::Shutdown::Both);
+            if let Some(t) = end {
+                let _ = t.shutdown(std::net::Shutdown::Both);
+            }
         })
     });
-    let mut stream = stream;
+    let stream = &mut link.reader;
     let mut decoder = Decoder::new();
     let mut buf = [0u8; 1024];
     let mut bad_in_a_row = 0u64;
@@ -564,7 +607,9 @@ fn serve_client(
     if log {
         eprintln!("virtual gripper: client {id} disconnected");
     }
-    let _ = stream.shutdown(std::net::Shutdown::Read);
+    if let Some(t) = &link.tcp {
+        let _ = t.shutdown(std::net::Shutdown::Read);
+    }
     // The writer ends when the device loop drops the queue's sender (on `Gone`).
     drop(writer);
 }
@@ -581,26 +626,190 @@ struct Client {
 }
 
 struct DeviceLoop {
-    device: Device,
-    plant: Plant,
-    every: u64,
-    full_scale: f64,
+    rig: Rig,
     clients: BTreeMap<ClientId, Client>,
     /// The client whose goal is active.
     owner: Option<ClientId>,
     /// The owner's goal was accepted but no sample has run since.
     pending: bool,
     last_status: Option<DeviceStatus>,
-    contact_time: Option<f64>,
-    peak_force: f64,
-    /// See [`PlantView::motor_stopped_at`].
-    motor_stopped_at: Option<f64>,
-    /// The commanded duty of the previous sample, [0, 1].
-    last_command_duty: f64,
     stats: Arc<Stats>,
     view: Arc<Mutex<PlantView>>,
     o: ServerOptions,
+}
+
+/// The device and its simulated apparatus in lock step, with no transport: the heart of the
+/// [`Server`], and what [`accuracy::simulate`] runs alone (deterministic, in simulated time).
+///
+/// Every [`Rig::sample`] hands the plant's readings to [`Device::sample`] (as the board's
+/// sample timer would), applies the firmware's duty and direction to the plant for the sample
+/// period's integrator steps (`piezogrip_sim::controller::firmware_drive`, as the SIL and PIL
+/// adapters do) and keeps the plant-side record of the present goal ([`PlantView`]).
+pub struct Rig {
+    device: Device,
+    plant: Plant,
+    /// Plant steps per sample.
+    every: u64,
+    /// Power stage full scale, V.
+    full_scale: f64,
+    contact_time: Option<f64>,
+    peak_force: f64,
+    motor_stopped_at: Option<f64>,
+    /// The commanded duty of the previous sample, [0, 1].
+    last_command_duty: f64,
+    /// Mean bridge conduction over the last sample, [0, 1].
+    last_duty: f64,
     samples: u64,
+}
+
+impl Rig {
+    /// The device configured in grasp mode for `apparatus` ([`setup_for`]) at `sample_rate`
+    /// (Hz; its period a whole number of plant steps), telemetry after every sample, the jaws
+    /// `gap` (m, in (0, 0.1]) from the object, plant noise seeded by `seed`.
+    pub fn new(
+        apparatus: &Apparatus,
+        sample_rate: f64,
+        gap: f64,
+        seed: u64,
+    ) -> Result<Self, Error> {
+        apparatus.validate()?;
+        let dt = apparatus.simulation.dt;
+        let steps = 1.0 / (sample_rate * dt);
+        if !(sample_rate.is_finite()
+            && sample_rate > 0.0
+            && steps >= 1.0
+            && (steps - steps.round()).abs() < 1e-6)
+        {
+            return Err(Error::InvalidOption {
+                parameter: "sample_rate",
+                value: sample_rate,
+                expected: format!(
+                    "a rate whose period is a whole number of plant steps (dt = {dt} s)"
+                ),
+            });
+        }
+        if !(gap.is_finite() && gap > 0.0 && gap <= 0.1) {
+            return Err(Error::InvalidOption {
+                parameter: "gap",
+                value: gap,
+                expected: "in (0, 0.1] m".into(),
+            });
+        }
+        let plant = Plant::new(apparatus, Initial::Open { gap }, seed)?;
+        let mut device = Device::new();
+        let setup = setup_for(apparatus, sample_rate);
+        match device.command(Command::Configure(setup), &mut NoMeter).0 {
+            Reply::Ack(_) => {}
+            Reply::Error(e) => return Err(Error::Configure(e)),
+            _ => {
+                return Err(Error::Configure(LinkError::Refused {
+                    command: CommandKind::Configure,
+                    reason: Refusal::Invalid(255),
+                }));
+            }
+        }
+        device.command(Command::TelemetryRate { every: 1 }, &mut NoMeter);
+        Ok(Self {
+            device,
+            plant,
+            every: steps.round() as u64,
+            full_scale: apparatus.power.full_scale,
+            contact_time: None,
+            peak_force: 0.0,
+            motor_stopped_at: None,
+            last_command_duty: 0.0,
+            last_duty: 0.0,
+            samples: 0,
+        })
+    }
+
+    /// Dispatches one command to the device (a `Sample` frame too: the caller's business).
+    /// An accepted `Grasp` starts a new goal's plant record (first touch, peak force).
+    pub fn command(&mut self, cmd: Command) -> Reply {
+        let (reply, _) = self.device.command(cmd, &mut NoMeter);
+        if matches!(cmd, Command::Grasp { .. }) && matches!(reply, Reply::Ack(_)) {
+            self.contact_time = None;
+            self.peak_force = 0.0;
+        }
+        reply
+    }
+
+    /// The device's status, with the plant's jaw-to-object gap.
+    pub fn status(&self) -> DeviceStatus {
+        let mut s = self.device.status();
+        s.gap = Some(self.plant.last_readings().gap as f32);
+        s
+    }
+
+    /// Samples run.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// The plant after the last sample.
+    pub fn view(&self) -> PlantView {
+        let rd = self.plant.last_readings();
+        PlantView {
+            time: rd.time,
+            force: rd.force,
+            gap: rd.gap,
+            duty: self.last_duty,
+            command_duty: self.last_command_duty,
+            contact_time: self.contact_time,
+            peak_force: self.peak_force,
+            motor_stopped_at: self.motor_stopped_at,
+        }
+    }
+
+    /// One sample period: the device samples the plant's readings, the plant runs the
+    /// period's steps under its command. Returns the sample's telemetry, if any; a plant
+    /// whose state is no longer finite is [`Error::Diverged`].
+    pub fn sample(&mut self) -> Result<Option<Reply>, Error> {
+        let r = *self.plant.last_readings();
+        let now_us = (r.time * 1e6).round() as u64;
+        let s = Sample {
+            strain_gauge: r.gauge_volts as f32,
+            pvdf: Some(r.rate_signal as f32),
+            now_us,
+        };
+        let (reply, telemetry) = self.device.sample(s, &mut NoMeter);
+        let mut command_duty = 0.0;
+        let control = match reply {
+            Reply::Drive(d) => {
+                command_duty = f64::from(d.duty);
+                let dir = if d.close {
+                    Direction::Close
+                } else {
+                    Direction::Open
+                };
+                firmware_drive(d.duty, dir, self.full_scale)
+            }
+            // Unconfigured (a client's bad Configure): motor off.
+            _ => firmware_drive(0.0, Direction::Open, self.full_scale),
+        };
+        if command_duty == 0.0 && self.last_command_duty > 0.0 {
+            self.motor_stopped_at = Some(r.time);
+        }
+        self.last_command_duty = command_duty;
+        let mut duty = 0.0;
+        for _ in 0..self.every {
+            let rd = self.plant.step_ref(control);
+            duty += rd.duty;
+            self.peak_force = self.peak_force.max(rd.force);
+            if rd.contact && self.contact_time.is_none() {
+                self.contact_time = Some(rd.time);
+            }
+        }
+        self.last_duty = duty / self.every as f64;
+        if !self.plant.is_sane() {
+            return Err(Error::Diverged {
+                time: self.plant.last_readings().time,
+                state: self.plant.state_summary(),
+            });
+        }
+        self.samples += 1;
+        Ok(telemetry)
+    }
 }
 
 /// Whether the status's phase is a goal in progress ([`GraspPhase::is_active`]; no phase: no).
@@ -640,13 +849,11 @@ impl DeviceLoop {
     }
 
     fn status(&self) -> DeviceStatus {
-        let mut s = self.device.status();
-        s.gap = Some(self.plant.last_readings().gap as f32);
-        s
+        self.rig.status()
     }
 
     fn lose_link(&mut self, why: &str) {
-        self.device.lose_link();
+        self.rig.device.lose_link();
         bump(&self.stats.link_losses);
         if self.o.log {
             eprintln!("virtual gripper: {why}: motor stopped (link lost)");
@@ -657,7 +864,7 @@ impl DeviceLoop {
 
     /// Whether the owner's goal is active, or the object it grasped is held.
     fn claimed(&self) -> bool {
-        let phase = self.device.status().phase;
+        let phase = self.rig.device.status().phase;
         self.pending || active(phase) || (self.owner.is_some() && phase == Some(GraspPhase::Hold))
     }
 
@@ -676,7 +883,9 @@ impl DeviceLoop {
             }
             Event::Gone(id) => {
                 self.clients.remove(&id);
-                if self.owner == Some(id) && (self.pending || active(self.device.status().phase)) {
+                if self.owner == Some(id)
+                    && (self.pending || active(self.rig.device.status().phase))
+                {
                     self.lose_link(&format!("client {id} disconnected mid-goal"));
                 }
                 if self.owner == Some(id) {
@@ -713,19 +922,19 @@ impl DeviceLoop {
                     c.telemetry_every = every;
                 }
                 // Still a heartbeat for the device's own watchdog.
-                self.device.command(Command::Status, &mut NoMeter);
+                self.rig.device.command(Command::Status, &mut NoMeter);
                 Reply::Ack(CommandKind::TelemetryRate)
             }
             Command::Sample(_) => busy(CommandKind::Sample),
             Command::Status => {
-                self.device.command(Command::Status, &mut NoMeter);
+                self.rig.device.command(Command::Status, &mut NoMeter);
                 Reply::Status(self.status())
             }
             Command::Grasp { .. } | Command::Release | Command::Stop => {
                 if self.claimed() && self.owner.is_some_and(|o| o != id) {
                     return busy(cmd.kind());
                 }
-                let (reply, _) = self.device.command(cmd, &mut NoMeter);
+                let reply = self.rig.command(cmd);
                 if matches!(reply, Reply::Ack(_)) {
                     if matches!(cmd, Command::Stop) {
                         self.owner = None;
@@ -733,10 +942,6 @@ impl DeviceLoop {
                     } else {
                         self.owner = Some(id);
                         self.pending = true;
-                        if matches!(cmd, Command::Grasp { .. }) {
-                            self.contact_time = None;
-                            self.peak_force = 0.0;
-                        }
                     }
                 }
                 reply
@@ -745,14 +950,15 @@ impl DeviceLoop {
                 if self.claimed() && self.owner.is_some_and(|o| o != id) {
                     return busy(CommandKind::Configure);
                 }
-                let (reply, _) = self.device.command(Command::Configure(s), &mut NoMeter);
-                self.device
+                let (reply, _) = self.rig.device.command(Command::Configure(s), &mut NoMeter);
+                self.rig
+                    .device
                     .command(Command::TelemetryRate { every: 1 }, &mut NoMeter);
                 self.owner = None;
                 self.pending = false;
                 reply
             }
-            other => self.device.command(other, &mut NoMeter).0,
+            other => self.rig.device.command(other, &mut NoMeter).0,
         }
     }
 
@@ -761,9 +967,9 @@ impl DeviceLoop {
         let mut deadline = Instant::now();
         while !stop.load(Ordering::SeqCst) {
             // Frames that arrived since the last sample, in order.
-            let motor_on = self.plant.last_readings().duty > 0.0
+            let motor_on = self.rig.plant.last_readings().duty > 0.0
                 || self.pending
-                || active(self.device.status().phase);
+                || active(self.rig.device.status().phase);
             if self.o.pace == Pace::Realtime || !motor_on {
                 let now = Instant::now();
                 if deadline > now {
@@ -789,7 +995,7 @@ impl DeviceLoop {
                 self.on_event(ev);
             }
             if let Some(o) = self.owner
-                && (self.pending || active(self.device.status().phase))
+                && (self.pending || active(self.rig.device.status().phase))
                 && self
                     .clients
                     .get(&o)
@@ -806,54 +1012,12 @@ impl DeviceLoop {
     }
 
     fn sample(&mut self) -> Result<(), Error> {
-        let r = *self.plant.last_readings();
-        let now_us = (r.time * 1e6).round() as u64;
-        let s = Sample {
-            strain_gauge: r.gauge_volts as f32,
-            pvdf: Some(r.rate_signal as f32),
-            now_us,
-        };
-        let (reply, telemetry) = self.device.sample(s, &mut NoMeter);
-        let mut command_duty = 0.0;
-        let control = match reply {
-            Reply::Drive(d) => {
-                command_duty = f64::from(d.duty);
-                let dir = if d.close {
-                    Direction::Close
-                } else {
-                    Direction::Open
-                };
-                firmware_drive(d.duty, dir, self.full_scale)
-            }
-            // Unconfigured (a client's bad Configure): motor off.
-            _ => firmware_drive(0.0, Direction::Open, self.full_scale),
-        };
-        if command_duty == 0.0 && self.last_command_duty > 0.0 {
-            self.motor_stopped_at = Some(r.time);
-        }
-        self.last_command_duty = command_duty;
-        let mut duty = 0.0;
-        for _ in 0..self.every {
-            let rd = self.plant.step_ref(control);
-            duty += rd.duty;
-            self.peak_force = self.peak_force.max(rd.force);
-            if rd.contact && self.contact_time.is_none() {
-                self.contact_time = Some(rd.time);
-            }
-        }
-        if !self.plant.is_sane() {
-            return Err(Error::Diverged {
-                time: self.plant.last_readings().time,
-                state: self.plant.state_summary(),
-            });
-        }
-        self.samples += 1;
+        let telemetry = self.rig.sample()?;
         bump(&self.stats.samples);
+        let samples = self.rig.samples();
         if let Some(t) = telemetry {
             for (&id, c) in &self.clients {
-                if c.telemetry_every > 0
-                    && self.samples.is_multiple_of(u64::from(c.telemetry_every))
-                {
+                if c.telemetry_every > 0 && samples.is_multiple_of(u64::from(c.telemetry_every)) {
                     self.send(id, &t);
                     bump(&self.stats.telemetry_sent);
                 }
@@ -875,17 +1039,7 @@ impl DeviceLoop {
         } else if self.owner.is_some() && !active(st.phase) && st.phase != Some(GraspPhase::Hold) {
             self.owner = None;
         }
-        let rd = self.plant.last_readings();
-        *self.view.lock().unwrap_or_else(|p| p.into_inner()) = PlantView {
-            time: rd.time,
-            force: rd.force,
-            gap: rd.gap,
-            duty: duty / self.every as f64,
-            command_duty,
-            contact_time: self.contact_time,
-            peak_force: self.peak_force,
-            motor_stopped_at: self.motor_stopped_at,
-        };
+        *self.view.lock().unwrap_or_else(|p| p.into_inner()) = self.rig.view();
         Ok(())
     }
 }
