@@ -1086,6 +1086,9 @@ impl Command {
                 if let Some(p) = &a.csv {
                     v.push(("--csv", p.clone(), a.force));
                 }
+                if let Some(p) = &a.plot {
+                    v.push(("--plot", p.clone(), a.force));
+                }
             }
             Command::Virtual(_) | Command::Device(_) => {}
             Command::Figures(_) | Command::Report(_) | Command::Dashboard(_) => {}
@@ -1271,7 +1274,30 @@ pub struct DeviceAccuracyArgs {
     /// Also write the table as CSV to this file.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
-    /// Overwrite --csv if it exists.
+    /// Draw requested against achieved force with the ±2 % band (.svg or .png).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Monte Carlo (in-process, simulated time): draw this many apparatus around --gripper's
+    /// (backlash, gear friction, the object's stiffnesses and damping), grasp every force on
+    /// each, and report per force the median and worst steady error, overshoot, time to contact
+    /// and to force. Replaces --stiffness.
+    #[arg(long, value_name = "N")]
+    pub monte_carlo: Option<usize>,
+    /// Spread of each drawn parameter in the Monte Carlo (± %), in [0, 90].
+    #[arg(
+        long,
+        value_name = "PCT",
+        default_value_t = 20.0,
+        allow_hyphen_values = true
+    )]
+    pub spread: f64,
+    /// Seed of the Monte Carlo's draws and plant noise.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub seed: u64,
+    /// Run even when the estimated time passes the limit (10 min).
+    #[arg(long)]
+    pub allow_large: bool,
+    /// Overwrite --csv and --plot if they exist.
     #[arg(long)]
     pub force: bool,
 }

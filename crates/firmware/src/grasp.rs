@@ -280,8 +280,6 @@ pub struct Grasp {
     integral_step: f32,
     integral_limit: f32,
     integral_zone: f32,
-    /// Motor voltage rails, V.
-    output_limit: f32,
     /// The integral term, V.
     integral: f32,
     /// Sum of the force errors over the present settle window, N.
@@ -326,7 +324,6 @@ impl Grasp {
             integral_step: config.integral_gain * config.controller.sample_period.0,
             integral_limit: config.integral_limit.0,
             integral_zone: config.integral_zone.0,
-            output_limit: config.controller.output.limit.0,
             integral: 0.0,
             settle_sum: 0.0,
             settle_count: 0,
@@ -538,10 +535,14 @@ impl Grasp {
                     self.settle_sum += signed;
                     self.settle_count = self.settle_count.saturating_add(1);
                     if now.saturating_sub(settled_from) >= self.settle_us {
-                        let mean = self.settle_sum / self.settle_count as f32;
-                        if mean.abs() <= self.tolerance_fraction * self.status.target.0 {
+                        // |mean| ≤ fraction × target, without a division in the update path.
+                        let n = self.settle_count as f32;
+                        if self.settle_sum.abs()
+                            <= self.tolerance_fraction * self.status.target.0 * n
+                        {
                             self.status.reached_goal = true;
-                            self.hold_force = self.status.target.0 - mean;
+                            // The filter starts at the target: the window's mean is within 1 %.
+                            self.hold_force = self.status.target.0;
                             self.enter(GraspState::Hold, Some(now));
                         } else {
                             // On average still off: a fresh window (the integral works on).
@@ -585,8 +586,8 @@ impl Grasp {
         if !error.is_finite() || error.abs() > self.integral_zone {
             return;
         }
-        let pushing_on = (control >= self.output_limit && error > 0.0)
-            || (control <= -self.output_limit && error < 0.0);
+        let limit = self.controller.config().output.limit.0;
+        let pushing_on = (control >= limit && error > 0.0) || (control <= -limit && error < 0.0);
         if !pushing_on {
             self.integral = (self.integral + self.integral_step * error)
                 .clamp(-self.integral_limit, self.integral_limit);

@@ -42,6 +42,9 @@ impl Meter for NoMeter {
     }
 }
 
+// No alloc to box a variant with, and one `Core` per device: the size difference (the grasp
+// sequencer's integral and settle state) costs a few hundred bytes once.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug)]
 enum Core {
     Unconfigured,

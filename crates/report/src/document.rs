@@ -371,6 +371,12 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
             tables: vec![],
             figures: take(&rendered, &["fit_plant"]),
         });
+        sections.push(crate::accuracy::section(
+            opts.apparatus
+                .as_ref()
+                .unwrap_or(&piezogrip_plant::Apparatus::rhino_xr1()),
+            &render,
+        )?);
     }
     Ok(report(
         "piezogrip — the PVDF rate-feedback gripper thesis, recomputed",

@@ -9,6 +9,7 @@
 //! available, with the reason, while the others are produced.
 #![forbid(unsafe_code)]
 
+pub mod accuracy;
 pub mod apparatus;
 pub mod document;
 pub mod error;

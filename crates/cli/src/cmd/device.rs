@@ -567,6 +567,14 @@ fn accuracy(d: &DeviceArgs, a: &DeviceAccuracyArgs) -> Result<()> {
             return Err(usage_msg(format!("--forces: {f} N is not in (0, 25] N")));
         }
     }
+    if let Some(n) = a.monte_carlo {
+        if d.connect.is_some() {
+            return Err(usage_msg(
+                "--monte-carlo draws simulated apparatus in-process; it cannot run on --connect's device",
+            ));
+        }
+        return monte_carlo(a, &forces, n);
+    }
     let rows = if d.connect.is_some() {
         if a.stiffness != "0.5,1,2" {
             note(
@@ -659,6 +667,96 @@ fn accuracy(d: &DeviceArgs, a: &DeviceAccuracyArgs) -> Result<()> {
         }
         crate::output::write_atomic(path, w.as_bytes(), a.force)?;
     }
+    if let Some(path) = &a.plot {
+        crate::cmd::show::plot_to(path, &piezogrip_report::accuracy::figure(&rows), a.force)?;
+    }
+    Ok(())
+}
+
+/// Simulated seconds of one grasp of the Monte Carlo, an upper estimate: the approach from
+/// 8 mm at duty 0.3 (0.7 s on the default gripper, 1.4 s on the slowest drawn), the force
+/// (≤ 2 s, the firmware's force timeout) and the settle ([`SETTLE`]).
+///
+/// [`SETTLE`]: piezogrip_virtual::accuracy::SETTLE
+const MONTE_CARLO_GRASP_SECONDS: f64 = 1.5 + 2.0 + piezogrip_virtual::accuracy::SETTLE;
+
+/// Plant steps per simulated second (dt = 20 µs) plus the firmware's sample (the device's
+/// update costs about as much as 5 plant steps): the estimate's unit.
+const MONTE_CARLO_STEPS_PER_SECOND: f64 = 50_000.0 + 5.0 * 1000.0;
+
+fn monte_carlo(a: &DeviceAccuracyArgs, forces: &[f64], draws: usize) -> Result<()> {
+    if !(1..=10_000).contains(&draws) {
+        return Err(usage_msg(format!(
+            "--monte-carlo {draws}: expected 1 to 10,000 draws"
+        )));
+    }
+    if !(a.spread.is_finite() && (0.0..=90.0).contains(&a.spread)) {
+        return Err(usage_msg(format!(
+            "--spread {}: expected a percentage in [0, 90]",
+            a.spread
+        )));
+    }
+    let grasps = (draws * forces.len()) as f64;
+    let threads = std::thread::available_parallelism().map_or(1.0, |n| n.get() as f64);
+    crate::cost::check(
+        &format!(
+            "device accuracy --monte-carlo {draws} with {} forces ({} simulated grasps)",
+            forces.len(),
+            crate::args::num(grasps)
+        ),
+        crate::cost::Cost {
+            bytes: grasps * 400.0,
+            seconds: grasps
+                * MONTE_CARLO_GRASP_SECONDS
+                * MONTE_CARLO_STEPS_PER_SECOND
+                * crate::cost::SIM_STEP_SECONDS
+                / threads,
+        },
+        a.allow_large,
+    )?;
+    let apparatus = load_apparatus(a.apparatus.path.as_deref())?;
+    let mc = piezogrip_virtual::accuracy::MonteCarlo {
+        spread: a.spread / 100.0,
+        draws,
+        seed: a.seed,
+    };
+    let (rows, sums) = piezogrip_virtual::accuracy::monte_carlo(&apparatus, forces, mc)
+        .map_err(failure("accuracy"))?;
+    let t = piezogrip_report::accuracy::summary_table(&mc, &sums);
+    stdout(&format!(
+        "{}\n{}",
+        t.caption,
+        table(
+            &t.headers.iter().map(String::as_str).collect::<Vec<_>>(),
+            &t.rows,
+        )
+    ))?;
+    if let Some(path) = &a.csv {
+        let mut w = String::from(
+            "requested_n,draws,failed,within_2_percent,median_error_percent,worst_error_percent,median_overshoot_percent,worst_overshoot_percent,median_time_to_contact_s,worst_time_to_contact_s,median_time_to_force_s,worst_time_to_force_s\n",
+        );
+        for s in &sums {
+            w.push_str(&format!(
+                "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                s.requested,
+                s.draws,
+                s.failed,
+                s.within_2_percent,
+                s.median_error_percent,
+                s.worst_error_percent,
+                s.median_overshoot_percent,
+                s.worst_overshoot_percent,
+                s.median_time_to_contact,
+                s.worst_time_to_contact,
+                s.median_time_to_force,
+                s.worst_time_to_force
+            ));
+        }
+        crate::output::write_atomic(path, w.as_bytes(), a.force)?;
+    }
+    if let Some(path) = &a.plot {
+        crate::cmd::show::plot_to(path, &piezogrip_report::accuracy::figure(&rows), a.force)?;
+    }
     Ok(())
 }
 
@@ -688,6 +786,8 @@ fn device_accuracy(g: &Gripper, forces: &[f64]) -> Result<Vec<piezogrip_virtual:
             detection_latency: None,
             reached_goal: r.reached_goal,
             stalled: r.stalled,
+            hold_reentries: None,
+            steady_duty: None,
         });
         let mut h = g.release().map_err(driver_error("release"))?;
         h.wait(Duration::from_secs(120))

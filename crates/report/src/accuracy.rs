@@ -1,0 +1,208 @@
+//! The force-accuracy section (issue 13): requested against achieved force on the default
+//! gripper's firmware and simulated apparatus, over forces and object stiffnesses, with the
+//! 2 % contract as a band, and a small Monte Carlo over the apparatus's uncertain parameters.
+//!
+//! The numbers come from `piezogrip_virtual::accuracy` (in-process device and plant, simulated
+//! time, deterministic); this module only lays them out. The achieved force is the plant's own
+//! contact force after the hold settled, never the firmware's reading.
+
+use crate::NamedFigure;
+use crate::error::{Error, Result};
+use crate::html::{RenderedFigure, Section, Table};
+use piezogrip_plant::Apparatus;
+use piezogrip_plot::{Band, Figure, LinePlot, LineStyle, Panel, Scale, Trace};
+use piezogrip_virtual::accuracy::{MonteCarlo, Row, Summary, monte_carlo, simulate_table};
+
+/// The forces of the section, N (the contract's 0.5–20 N).
+pub const FORCES: [f64; 6] = [0.5, 1.0, 2.0, 5.0, 10.0, 20.0];
+
+/// The object stiffness factors of the section (the accuracy table's).
+pub const FACTORS: [f64; 3] = [0.5, 1.0, 2.0];
+
+/// The section's Monte Carlo: ±20 % on the robust tuner's apparatus parameters, 8 draws.
+pub const MONTE_CARLO: MonteCarlo = MonteCarlo {
+    spread: 0.2,
+    draws: 8,
+    seed: 1,
+};
+
+/// Requested against achieved force (log force axis) and the steady error with the ±2 % band,
+/// one trace per stiffness factor; the rows of one factor in order of force.
+pub fn figure(rows: &[Row]) -> Figure {
+    let mut factors: Vec<f64> = rows.iter().map(|r| r.stiffness_factor).collect();
+    factors.sort_by(f64::total_cmp);
+    factors.dedup();
+    let mut top = Panel::new("Achieved force (N)").y_scale(Scale::Log);
+    let mut bottom = Panel::new("Steady error (%)").band(Band::new(0.0, 2.0, "±2 % contract"));
+    let all: Vec<f64> = {
+        let mut v: Vec<f64> = rows.iter().map(|r| r.requested).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
+    top = top.trace(
+        Trace::new("requested", all.clone(), all)
+            .style(LineStyle::Dashed)
+            .color(piezogrip_plot::Color::rgb(120, 120, 120)),
+    );
+    for k in factors {
+        let mine: Vec<&Row> = rows.iter().filter(|r| r.stiffness_factor == k).collect();
+        let x: Vec<f64> = mine.iter().map(|r| r.requested).collect();
+        let label = format!("object stiffness ×{k}");
+        top = top.trace(
+            Trace::new(
+                label.clone(),
+                x.clone(),
+                mine.iter().map(|r| r.achieved).collect(),
+            )
+            .style(LineStyle::LinePoints),
+        );
+        bottom = bottom.trace(
+            Trace::new(label, x, mine.iter().map(|r| r.error_percent).collect())
+                .style(LineStyle::LinePoints),
+        );
+    }
+    LinePlot::new(
+        "Force accuracy: the plant's steady force against the request",
+        "Requested force (N)",
+    )
+    .x_scale(Scale::Log)
+    .panel(top)
+    .panel(bottom)
+    .into()
+}
+
+fn fmt(v: f64, scale: f64, p: usize) -> String {
+    if v.is_finite() {
+        format!("{:.p$}", v * scale)
+    } else {
+        "—".into()
+    }
+}
+
+/// The Monte Carlo summaries as a table.
+pub fn summary_table(mc: &MonteCarlo, sums: &[Summary]) -> Table {
+    Table {
+        caption: format!(
+            "Monte Carlo: {} apparatus drawn at ±{:.0} % (backlash, gear friction, object stiffness, relaxing stiffness, damping), seed {}",
+            mc.draws,
+            mc.spread * 100.0,
+            mc.seed
+        ),
+        headers: [
+            "Requested",
+            "Failed",
+            "Within 2 %",
+            "Median |error|",
+            "Worst error",
+            "Median overshoot",
+            "Worst overshoot",
+            "Median / worst t contact",
+            "Median / worst t force",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+        rows: sums
+            .iter()
+            .map(|s| {
+                vec![
+                    format!("{} N", s.requested),
+                    format!("{} of {}", s.failed, s.draws),
+                    format!("{} of {}", s.within_2_percent, s.draws),
+                    format!("{} %", fmt(s.median_error_percent, 1.0, 2)),
+                    format!("{} %", fmt(s.worst_error_percent, 1.0, 2)),
+                    format!("{} %", fmt(s.median_overshoot_percent, 1.0, 1)),
+                    format!("{} %", fmt(s.worst_overshoot_percent, 1.0, 1)),
+                    format!(
+                        "{} / {} ms",
+                        fmt(s.median_time_to_contact, 1e3, 0),
+                        fmt(s.worst_time_to_contact, 1e3, 0)
+                    ),
+                    format!(
+                        "{} / {} ms",
+                        fmt(s.median_time_to_force, 1e3, 0),
+                        fmt(s.worst_time_to_force, 1e3, 0)
+                    ),
+                ]
+            })
+            .collect(),
+    }
+}
+
+/// The section: the table over forces × stiffnesses, its figure, the Monte Carlo summary.
+/// `render` draws the figure (the document's renderer).
+pub fn section(
+    apparatus: &Apparatus,
+    render: &dyn Fn(&NamedFigure) -> Result<RenderedFigure>,
+) -> Result<Section> {
+    let other = |e: piezogrip_virtual::accuracy::Error| Error::Other(format!("accuracy: {e}"));
+    let rows = simulate_table(apparatus, &FORCES, &FACTORS, 0).map_err(other)?;
+    let (_, sums) = monte_carlo(apparatus, &FORCES, MONTE_CARLO).map_err(other)?;
+    let reached: Vec<&Row> = rows.iter().filter(|r| r.reached_goal).collect();
+    let worst = reached
+        .iter()
+        .map(|r| r.error_percent)
+        .fold(0.0_f64, |m, e| if e.abs() > m.abs() { e } else { m });
+    let still = reached
+        .iter()
+        .filter(|r| r.steady_duty == Some(0.0))
+        .count();
+    let table = Table {
+        caption: "Requested against achieved force (the plant's contact force after a 1 s settle)"
+            .into(),
+        headers: [
+            "Object stiffness",
+            "Requested",
+            "Achieved",
+            "Error",
+            "Overshoot",
+            "t contact",
+            "t force",
+            "Hold re-entries",
+            "Steady duty",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+        rows: rows
+            .iter()
+            .map(|r| {
+                vec![
+                    format!("{:.0} N/m (×{})", r.stiffness, r.stiffness_factor),
+                    format!("{} N", r.requested),
+                    if r.reached_goal {
+                        format!("{:.4} N", r.achieved)
+                    } else {
+                        "not reached".into()
+                    },
+                    format!("{} %", fmt(r.error_percent, 1.0, 2)),
+                    format!("{} %", fmt(r.overshoot_percent, 1.0, 1)),
+                    format!("{} ms", fmt(r.time_to_contact.unwrap_or(f64::NAN), 1e3, 0)),
+                    format!("{} ms", fmt(r.time_to_force.unwrap_or(f64::NAN), 1e3, 0)),
+                    r.hold_reentries.map_or("—".into(), |n| n.to_string()),
+                    r.steady_duty.map_or("—".into(), |d| format!("{d:.3}")),
+                ]
+            })
+            .collect(),
+    };
+    let fig = render(&NamedFigure::new(
+        "accuracy",
+        "issue 13",
+        "The plant's steady contact force against the request on the default gripper, one trace per object stiffness; below, the error with the ±2 % contract.",
+        figure(&rows),
+    ))?;
+    Ok(Section {
+        title: "Force accuracy of the gripper as a device".into(),
+        cites: "§5.2.1 (the supervisor) and issue 13's contract (within 2 % for 0.5–20 N)".into(),
+        paragraphs: vec![format!(
+            "Each grasp starts 8 mm open on a fresh simulated apparatus, is driven by the firmware's grasp sequencer (the thesis's K = 300, ℓ = 25 law with a bounded integral action and a hold band relative to the request) and read as the plant's own contact force 1 s after reached_goal. {} of {} grasps reached their goal; the largest steady error is {:+.2} %; in {} of them the motor is off in the steady hold (the self-locking gear holds the force).",
+            reached.len(),
+            rows.len(),
+            worst,
+            still
+        )],
+        tables: vec![table, summary_table(&MONTE_CARLO, &sums)],
+        figures: vec![fig],
+    })
+}
