@@ -235,8 +235,8 @@ pub struct Feedback {
 /// How a grasp ended (GripperCommand result).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GraspResult {
-    /// The measured force settled at the target (within the firmware's tolerance, 0.1 N, for its
-    /// settle time, 50 ms).
+    /// The measured force settled at the target (every sample within the firmware's tolerance,
+    /// 0.1 N, and their mean within 1 % of the target, for its settle time, 50 ms).
     pub reached_goal: bool,
     /// The force could not reach the target in time (or the approach found no object).
     pub stalled: bool,

@@ -12,8 +12,8 @@
 //!   │                     ▼                                                   ▼
 //!   │                  Stopped ◀──────── force_timeout ─────────────── ForceControl ◀─┐
 //!   │                  (motor off)                                            │ |F − target| ≤ tolerance
-//!   │                                                                         ▼ for settle_time
-//!   │                                          |F − target| > hold_band ── Hold (motor off, gearbox holds)
+//!   │                                                  (and mean within 1 %)  ▼ for settle_time
+//!   │              |F − target| > hold_band or filtered F off by > 1.5 % ── Hold (motor off, gearbox holds)
 //!   └──── release_time ──── Release ◀──── release() from any state but Faulted
 //!
 //!  any supervisor fault ──▶ Faulted (motor off) ── reset() ──▶ Stopped
@@ -27,8 +27,19 @@
 //!   force reaches `contact_force`. The contact time is recorded; from the next sample the force
 //!   law runs, its setpoint preset to the force at contact and then set to the target (so a
 //!   `setpoint_ramp` starts from the contact force).
+//! * **ForceControl** runs the law with a bounded **integral action** added
+//!   ([`GraspConfig::integral_gain`]): the self-locking gear and the motor's friction need a few
+//!   tenths of a volt before the jaws move, which the proportional law alone gives only with a
+//!   steady error of ~0.1 N — 20 % of a 0.5 N request. It is **at the target** when every
+//!   sample of a `settle_time` window is within `tolerance` and the window's mean within
+//!   `tolerance_fraction` (1 %) of the target: a relative criterion, so small forces are held
+//!   as accurately as large ones, and a mean, so the gauge's noise does not decide.
 //! * **Hold** turns the motor off: the self-locking gearbox holds the force (§2.1) and spends no
-//!   energy; if the force leaves `hold_band` the law resumes.
+//!   energy; the law resumes on a knock (a sample past `hold_band`) or when the force, filtered
+//!   with time constant `settle_time`, leaves `hold_fraction` (1.5 %) of the target — the object
+//!   relaxing under the stopped jaws. The integral is kept through Hold (it holds the friction
+//!   compensation), so a resumed regulation starts where the last one ended; once the object has
+//!   relaxed the hold stays, motor off (no chatter).
 //! * Host-visible events are in [`GraspStatus`]: the state, the contact time, the fault, the
 //!   timeout, and the `stalled` / `reached_goal` flags of a ROS 2 gripper command result.
 //!

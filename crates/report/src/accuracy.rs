@@ -206,3 +206,38 @@ pub fn section(
         figures: vec![fig],
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use piezogrip_plot::{Size, render_svg};
+
+    #[test]
+    fn the_section_states_the_contract_it_measures() {
+        let render = |f: &NamedFigure| -> Result<RenderedFigure> {
+            let svg = render_svg(&f.figure, Size::default()).map_err(|source| Error::Plot {
+                name: f.name.clone(),
+                source,
+            })?;
+            Ok(RenderedFigure {
+                name: f.name.clone(),
+                section: f.section.to_string(),
+                caption: f.caption.clone(),
+                svg,
+            })
+        };
+        let s = section(&Apparatus::rhino_xr1(), &render).unwrap();
+        // One row per force × stiffness, one summary row per force.
+        assert_eq!(s.tables[0].rows.len(), FORCES.len() * FACTORS.len());
+        assert_eq!(s.tables[1].rows.len(), FORCES.len());
+        assert!(s.figures[0].svg.contains("±2 % contract"));
+        // The paragraph's count is every grasp (the contract holds: tests/accuracy.rs in
+        // piezogrip-virtual measures it against the plant).
+        let n = FORCES.len() * FACTORS.len();
+        assert!(
+            s.paragraphs[0].contains(&format!("{n} of {n} grasps reached")),
+            "{}",
+            s.paragraphs[0]
+        );
+    }
+}
