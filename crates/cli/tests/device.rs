@@ -155,3 +155,40 @@ fn usage_errors_exit_2_and_an_unreachable_device_exits_1() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("max_effort"), "{err}");
 }
+
+#[test]
+fn accuracy_monte_carlo_reports_every_draw_and_refuses_bad_counts() {
+    // Two draws at 1 N: the summary counts both, and both hold the 2 % contract (the plant's
+    // force, piezogrip-virtual's tests/accuracy.rs checks the table in full).
+    let out = bin()
+        .args([
+            "device",
+            "accuracy",
+            "--forces",
+            "1",
+            "--monte-carlo",
+            "2",
+            "--seed",
+            "3",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("2 apparatus drawn at ±20 %"), "{text}");
+    assert!(text.contains("0 of 2") && text.contains("2 of 2"), "{text}");
+    let (code, err) = fails(&["device", "accuracy", "--monte-carlo", "0"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--monte-carlo"), "{err}");
+    let (code, err) = fails(&["device", "accuracy", "--monte-carlo", "2", "--spread", "95"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--spread"), "{err}");
+    // 10,000 draws × 8 forces is past the 10 min estimate: refused before it starts.
+    let (code, err) = fails(&["device", "accuracy", "--monte-carlo", "10000"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--allow-large"), "{err}");
+}

@@ -680,9 +680,11 @@ fn accuracy(d: &DeviceArgs, a: &DeviceAccuracyArgs) -> Result<()> {
 /// [`SETTLE`]: piezogrip_virtual::accuracy::SETTLE
 const MONTE_CARLO_GRASP_SECONDS: f64 = 1.5 + 2.0 + piezogrip_virtual::accuracy::SETTLE;
 
-/// Plant steps per simulated second (dt = 20 µs) plus the firmware's sample (the device's
-/// update costs about as much as 5 plant steps): the estimate's unit.
-const MONTE_CARLO_STEPS_PER_SECOND: f64 = 50_000.0 + 5.0 * 1000.0;
+/// Plant steps per simulated second (dt = 20 µs), doubled for the firmware's sample, the
+/// device's dispatch and the bookkeeping: the estimate's unit. Measured: 20 draws × 8 forces
+/// in 3.1 s on 2 loaded cores (0.039 s of CPU per grasp of ~3.7 simulated s), against the
+/// estimate's 0.06 s.
+const MONTE_CARLO_STEPS_PER_SECOND: f64 = 2.0 * 50_000.0;
 
 fn monte_carlo(a: &DeviceAccuracyArgs, forces: &[f64], draws: usize) -> Result<()> {
     if !(1..=10_000).contains(&draws) {
