@@ -166,7 +166,8 @@ pub struct GraspConfig {
     /// (0.3 V / 6.6 V per N at K = 300): the integral supplies that voltage with the error
     /// driven to zero. It integrates only within `tolerance` of the target and while the output
     /// is not saturated in the same direction (no windup on the approach), is bounded by
-    /// `integral_limit`, is frozen (kept) in Hold, and reset by every new goal. Default
+    /// `integral_limit`, is frozen (kept, still applied in Lift and Place) in Hold, Lift and
+    /// Place, and reset by every new goal. Default
     /// 2000 V per N·s: 1 V within 0.1 s at 5 mN (1 % of 0.5 N).
     pub integral_gain: f32,
     /// The integral integrates only while the force is within this of the target, N, > 0
@@ -494,12 +495,10 @@ impl Grasp {
             GraspState::Approach => self
                 .controller
                 .update_open_loop(readings, Volts(self.approach_u)),
-            GraspState::ForceControl => self
+            GraspState::ForceControl | GraspState::Lift | GraspState::Place => self
                 .controller
                 .update_with_bias(readings, Volts(self.integral)),
-            GraspState::Contact | GraspState::Lift | GraspState::Place => {
-                self.controller.update(readings)
-            }
+            GraspState::Contact => self.controller.update(readings),
             GraspState::Release => self
                 .controller
                 .update_open_loop(readings, Volts(self.release_u)),
@@ -582,11 +581,13 @@ impl Grasp {
                     self.enter(GraspState::Open, Some(now));
                 }
             }
-            GraspState::Open
+            // Lift and Place keep ForceControl's friction compensation but do not integrate:
+            // the reflex's steps of the target are for the law and the reflex, not a windup.
+            GraspState::Lift
+            | GraspState::Place
+            | GraspState::Open
             | GraspState::Stopped
-            | GraspState::Faulted
-            | GraspState::Lift
-            | GraspState::Place => {}
+            | GraspState::Faulted => {}
         }
         out
     }

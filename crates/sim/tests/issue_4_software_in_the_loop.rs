@@ -47,19 +47,26 @@ fn grasp_runs_the_whole_sequence_and_sees_contact_at_once() {
     let opts = GraspOptions::default();
     let g = grasp(&app, &opts).unwrap();
     let states: Vec<&str> = g.transitions.iter().map(|t| t.state.as_str()).collect();
+    // Since issue 13 Hold resumes regulation when the relaxing object takes the force more than
+    // 1.5 % off the target: Hold ⇄ ForceControl may repeat before the release.
+    let n = states.len();
+    assert!(n >= 6, "{:?}", g.transitions);
     assert_eq!(
-        states,
-        [
-            "Approach",
-            "Contact",
-            "ForceControl",
-            "Hold",
-            "Release",
-            "Open"
-        ],
+        states[..4],
+        ["Approach", "Contact", "ForceControl", "Hold"],
         "{:?}",
         g.transitions
     );
+    assert_eq!(
+        states[n - 3..],
+        ["Hold", "Release", "Open"],
+        "{:?}",
+        g.transitions
+    );
+    for (i, s) in states[4..n - 3].iter().enumerate() {
+        let expected = if i % 2 == 0 { "ForceControl" } else { "Hold" };
+        assert_eq!(*s, expected, "{:?}", g.transitions);
+    }
     let contact = g.contact_time.expect("the jaw reaches the object");
     let detected = g.detected_time.expect("the firmware declares contact");
     let period = f64::from(opts.controller.sample_period.0);
