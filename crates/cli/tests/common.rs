@@ -1,6 +1,7 @@
 //! Helpers shared by the CLI's integration tests.
 #![allow(dead_code)]
 
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// Runs the `piezogrip` binary with `args`.
@@ -29,4 +30,30 @@ pub fn fails(args: &[&str]) -> (i32, String) {
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
+}
+
+/// Runs and returns standard output, asserting success.
+pub fn stdout(args: &[&str]) -> String {
+    let o = run(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// `piezogrip init` into `dir/gripper.toml`.
+pub fn init(dir: &Path) -> PathBuf {
+    let p = dir.join("gripper.toml");
+    let o = run(&["init", "--out", p.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    p
+}
+
+/// Replaces the first `from` in the file with `to` (which must be there).
+pub fn edit(p: &Path, from: &str, to: &str) {
+    let t = std::fs::read_to_string(p).unwrap();
+    assert!(t.contains(from), "{from}");
+    std::fs::write(p, t.replacen(from, to, 1)).unwrap();
 }

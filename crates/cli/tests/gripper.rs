@@ -4,21 +4,8 @@
 //! write-back (`tune --write`: only the gains change; a hand edit is refused without --force).
 
 mod common;
-use common::{fails, json, run};
-use std::path::{Path, PathBuf};
-
-fn init(dir: &Path) -> PathBuf {
-    let p = dir.join("gripper.toml");
-    let o = run(&["init", "--out", p.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    p
-}
-
-fn edit(p: &Path, from: &str, to: &str) {
-    let t = std::fs::read_to_string(p).unwrap();
-    assert!(t.contains(from), "{from}");
-    std::fs::write(p, t.replacen(from, to, 1)).unwrap();
-}
+use common::{edit, fails, init, json, run};
+use std::path::Path;
 
 #[test]
 fn init_writes_the_commented_template_and_refuses_to_overwrite() {

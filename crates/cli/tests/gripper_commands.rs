@@ -4,32 +4,9 @@
 //! [controller], a flag still overriding).
 
 mod common;
-use common::{fails, run};
+use common::{edit, fails, init, run, stdout};
 use std::io::{BufRead, Read, Write};
-use std::path::{Path, PathBuf};
-
-fn init(dir: &Path) -> PathBuf {
-    let p = dir.join("gripper.toml");
-    let o = run(&["init", "--out", p.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    p
-}
-
-fn edit(p: &Path, from: &str, to: &str) {
-    let t = std::fs::read_to_string(p).unwrap();
-    assert!(t.contains(from), "{from}");
-    std::fs::write(p, t.replacen(from, to, 1)).unwrap();
-}
-
-fn stdout(args: &[&str]) -> String {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
-}
+use std::path::Path;
 
 /// A GET to 127.0.0.1:`port` over HTTP/1.0 (the server closes after the answer).
 fn http_get(port: u16, path: &str) -> String {

@@ -6,24 +6,8 @@
 //! the step that produced it (the file's own values, a second command, the constraint).
 
 mod common;
-use common::{json, run};
+use common::{edit, json, stdout as ok};
 use std::path::Path;
-
-fn edit(p: &Path, from: &str, to: &str) {
-    let t = std::fs::read_to_string(p).unwrap();
-    assert!(t.contains(from), "{from}");
-    std::fs::write(p, t.replacen(from, to, 1)).unwrap();
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
-}
 
 fn model_of(p: &Path) -> toml::Table {
     let t: toml::Table = toml::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();

@@ -52,7 +52,7 @@ use embedded_hal_nb::serial::{Read, Write};
 use heapless::Deque;
 use piezogrip_firmware::hal::{ForceSensor, MotorDriver, RateSensor};
 use piezogrip_firmware::units::Duty;
-use piezogrip_firmware::{Direction, Drive};
+use piezogrip_firmware::{Direction, MotorCommand};
 use piezogrip_link::{
     encode, Command, CommandKind, Decoder, Device, LinkError, Meter, Refusal, Reply, Sample,
     MAX_ENCODED, VERSION,
@@ -162,7 +162,7 @@ impl Board {
                 } else {
                     Direction::Open
                 };
-                let _ = self.motor.apply(Drive {
+                let _ = self.motor.apply(MotorCommand {
                     duty: Duty::clamped(d.duty),
                     direction,
                 });

@@ -9,7 +9,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use piezogrip_firmware::units::{Newtons, Volts};
 use piezogrip_firmware::{
-    ControllerConfig, ForceController, Readings, SlipDetector, SlipDetectorConfig,
+    ControllerConfig, ForceController, SensorReadings, SlipDetector, SlipDetectorConfig,
 };
 
 fn bench(c: &mut Criterion) {
@@ -40,7 +40,7 @@ fn bench(c: &mut Criterion) {
             let x = film[(k & 4095) as usize];
             k = k.wrapping_add(1);
             let d = det.update(black_box(x), false, 2.7, true);
-            let out = ctl.update(black_box(Readings::new(
+            let out = ctl.update(black_box(SensorReadings::new(
                 Volts(2.5 + 0.044 * 2.6),
                 Some(Volts(x)),
                 k * 1000,

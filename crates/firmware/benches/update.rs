@@ -7,14 +7,14 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use piezogrip_firmware::units::{Newtons, Volts};
-use piezogrip_firmware::{ControllerConfig, ForceController, RateSource, Readings};
+use piezogrip_firmware::{ControllerConfig, ForceController, RateSource, SensorReadings};
 
-fn readings(k: u64) -> Readings {
+fn readings(k: u64) -> SensorReadings {
     // Force between 0.45 N and 2.7 N, film ±1 mV.
     let phase = (k % 2000) as f32 / 1000.0;
     let tri = if phase < 1.0 { phase } else { 2.0 - phase };
     let force = 0.45 + 2.25 * tri;
-    Readings::new(
+    SensorReadings::new(
         Volts(2.5 + 0.044 * force),
         Some(Volts(if phase < 1.0 { 1e-3 } else { -1e-3 })),
         k * 1000,
@@ -22,7 +22,7 @@ fn readings(k: u64) -> Readings {
 }
 
 fn bench(c: &mut Criterion) {
-    let inputs: Vec<Readings> = (0..4096).map(readings).collect();
+    let inputs: Vec<SensorReadings> = (0..4096).map(readings).collect();
     for (name, source) in [
         ("update/pvdf", RateSource::Pvdf),
         ("update/numeric_derivative", RateSource::NumericDerivative),
@@ -39,7 +39,7 @@ fn bench(c: &mut Criterion) {
                 let r = inputs[i & 4095];
                 i = i.wrapping_add(1);
                 // Keep time monotonic across criterion's repeated runs: no watchdog trips.
-                let r = Readings {
+                let r = SensorReadings {
                     now_us: i as u64 * 1000,
                     ..r
                 };

@@ -17,7 +17,7 @@ mod config {
 }
 
 use piezogrip_firmware::units::{Newtons, Volts};
-use piezogrip_firmware::{ForceController, Grasp, Readings};
+use piezogrip_firmware::{ForceController, Grasp, SensorReadings};
 
 fn main() {
     let mut controller = match ForceController::try_new(config::CONTROLLER) {
@@ -30,7 +30,7 @@ fn main() {
     controller.set_setpoint(Newtons(2.7));
     // The gauge at its bias (no force yet) and a quiet film: the law asks to close.
     let bias = config::CONTROLLER.gauge.bias;
-    let out = controller.update(Readings::new(bias, Some(Volts(0.0)), 0));
+    let out = controller.update(SensorReadings::new(bias, Some(Volts(0.0)), 0));
     println!(
         "K = {}, ℓ = {}, sample period {} s: first duty {:.3} ({:?})",
         config::CONTROLLER.gain,

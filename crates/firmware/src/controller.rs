@@ -22,12 +22,12 @@ pub const MIN_SAMPLE_PERIOD: f32 = 1.0e-6;
 /// Longest accepted sample period, s (1 Hz: already 100× slower than G(s)'s fastest pole).
 pub const MAX_SAMPLE_PERIOD: f32 = 1.0;
 use crate::law::{Law, RateSource, SetpointRamp};
-use crate::output::{Direction, Dispatcher, Drive, OutputConfig};
+use crate::output::{Direction, Dispatcher, MotorCommand, OutputConfig};
 use crate::supervisor::{Fault, FaultSet, Supervisor, SupervisorConfig};
 
 /// One sample of the sensors.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Readings {
+pub struct SensorReadings {
     /// Strain-gauge amplifier output at the ADC, V, including the 2.5 V bias (Fig. 13).
     pub strain_gauge: Volts<f32>,
     /// PVDF buffer output (Fig. 14), V ≈ R(s)·F_V of eq. (4); `None` when no film is fitted.
@@ -37,7 +37,7 @@ pub struct Readings {
     pub now_us: u64,
 }
 
-impl Readings {
+impl SensorReadings {
     /// A sample with both channels.
     pub const fn new(strain_gauge: Volts<f32>, pvdf: Option<Volts<f32>>, now_us: u64) -> Self {
         Self {
@@ -76,8 +76,8 @@ pub struct Output {
 
 impl Output {
     /// The motor command alone.
-    pub fn drive(&self) -> Drive {
-        Drive {
+    pub fn drive(&self) -> MotorCommand {
+        MotorCommand {
             duty: self.duty,
             direction: self.direction,
         }
@@ -260,7 +260,7 @@ impl ForceController {
 
     /// One closed-loop sample: condition, run the law, supervise, dispatch.
     #[inline]
-    pub fn update(&mut self, readings: Readings) -> Output {
+    pub fn update(&mut self, readings: SensorReadings) -> Output {
         let reference = self.ramp.advance();
         self.step(readings, reference, None, 0.0)
     }
@@ -269,7 +269,7 @@ impl ForceController {
     /// law's output before saturation: an outer loop's term, e.g. the grasp sequencer's integral
     /// action. `Output::control` includes it.
     #[inline]
-    pub fn update_with_bias(&mut self, readings: Readings, bias: Volts<f32>) -> Output {
+    pub fn update_with_bias(&mut self, readings: SensorReadings, bias: Volts<f32>) -> Output {
         let reference = self.ramp.advance();
         let b = if bias.0.is_nan() { 0.0 } else { bias.0 };
         self.step(readings, reference, None, b)
@@ -278,7 +278,7 @@ impl ForceController {
     /// One open-loop sample: condition and supervise as in [`Self::update`], but command the motor
     /// voltage `command` (V, positive closes; NaN gives 0) instead of the law. The setpoint ramp
     /// holds. The supervisor still stops the motor on any fault, the force limit included.
-    pub fn update_open_loop(&mut self, readings: Readings, command: Volts<f32>) -> Output {
+    pub fn update_open_loop(&mut self, readings: SensorReadings, command: Volts<f32>) -> Output {
         let reference = self.ramp.current();
         let u = if command.0.is_nan() { 0.0 } else { command.0 };
         self.step(readings, reference, Some(u), 0.0)
@@ -287,7 +287,7 @@ impl ForceController {
     #[inline]
     fn step(
         &mut self,
-        readings: Readings,
+        readings: SensorReadings,
         reference: f32,
         command: Option<f32>,
         bias: f32,
@@ -472,13 +472,13 @@ impl ForceController {
 /// [`Grasp`](crate::Grasp). The `hal` loop and a simulator can drive either.
 pub trait Controller {
     /// One sample.
-    fn update(&mut self, readings: Readings) -> Output;
+    fn update(&mut self, readings: SensorReadings) -> Output;
     /// Latches a fault raised outside the controller.
     fn trip(&mut self, fault: Fault);
 }
 
 impl Controller for ForceController {
-    fn update(&mut self, readings: Readings) -> Output {
+    fn update(&mut self, readings: SensorReadings) -> Output {
         ForceController::update(self, readings)
     }
     fn trip(&mut self, fault: Fault) {
@@ -510,7 +510,7 @@ mod tests {
         // 15 V rail: duty 14.85/15 = 0.99, closing.
         let mut c = ctl(ControllerConfig::default());
         c.set_setpoint(Newtons(2.7));
-        let out = c.update(Readings::new(gauge(0.45), Some(Volts(0.0)), 0));
+        let out = c.update(SensorReadings::new(gauge(0.45), Some(Volts(0.0)), 0));
         assert!(close(out.control, 14.85, 1e-3), "{}", out.control);
         assert!(close(out.duty.get(), 0.99, 1e-4));
         assert_eq!(out.direction, Direction::Close);
@@ -527,8 +527,8 @@ mod tests {
         //   = 300·(0.0022 − 0.0499686) = −14.33058 V → duty 14.33058/15 = 0.955372, opening.
         let mut c = ctl(ControllerConfig::default());
         c.set_setpoint(Newtons(2.7));
-        c.update(Readings::new(gauge(2.6), Some(Volts(0.0)), 0));
-        let out = c.update(Readings::new(gauge(2.6), Some(Volts(0.002)), 1000));
+        c.update(SensorReadings::new(gauge(2.6), Some(Volts(0.0)), 0));
+        let out = c.update(SensorReadings::new(gauge(2.6), Some(Volts(0.002)), 1000));
         assert!(close(out.rate, 1.998_744e-3, 1e-8), "{}", out.rate);
         assert!(close(out.control, -14.330_58, 2e-3), "{}", out.control);
         assert!(close(out.duty.get(), 0.955_372, 2e-4));
@@ -545,8 +545,8 @@ mod tests {
             ..ControllerConfig::thesis_test2()
         });
         c.set_setpoint(Newtons(2.7));
-        c.update(Readings::new(gauge(2.0), Some(Volts(0.0)), 0));
-        let out = c.update(Readings::new(gauge(2.0), Some(Volts(0.001)), 1000));
+        c.update(SensorReadings::new(gauge(2.0), Some(Volts(0.0)), 0));
+        let out = c.update(SensorReadings::new(gauge(2.0), Some(Volts(0.001)), 1000));
         assert!(close(out.control, 7.670_02, 2e-3), "{}", out.control);
     }
 
@@ -560,10 +560,10 @@ mod tests {
             ..ControllerConfig::default()
         });
         c.set_setpoint(Newtons(2.7));
-        let first = c.update(Readings::new(gauge(1.0), None, 0));
+        let first = c.update(SensorReadings::new(gauge(1.0), None, 0));
         assert_eq!(first.rate, 0.0);
         assert_eq!(first.fault, None, "no film needed with the fallback");
-        let out = c.update(Readings::new(gauge(1.045), None, 1000));
+        let out = c.update(SensorReadings::new(gauge(1.045), None, 1000));
         assert!(close(out.rate, 5.5e-4, 1e-6), "{}", out.rate);
         // u = 300·(0.0594 − 1.045·0.022 − 25·5.5e-4) = 300·(0.0594 − 0.02299 − 0.01375)
         //   = 300·0.02266 = 6.798 V.
@@ -574,7 +574,7 @@ mod tests {
     fn missing_film_is_a_fault_when_the_law_needs_it() {
         let mut c = ctl(ControllerConfig::default());
         c.set_setpoint(Newtons(2.7));
-        let out = c.update(Readings::new(gauge(1.0), None, 0));
+        let out = c.update(SensorReadings::new(gauge(1.0), None, 0));
         assert_eq!(out.fault, Some(Fault::PvdfMissing));
         assert_eq!(out.duty.get(), 0.0);
     }
@@ -606,7 +606,7 @@ mod tests {
         });
         c.preset_setpoint(Newtons(0.45));
         c.set_setpoint(Newtons(2.7));
-        let r = |k: u64| Readings::new(gauge(0.45), Some(Volts(0.0)), k * 1000);
+        let r = |k: u64| SensorReadings::new(gauge(0.45), Some(Volts(0.0)), k * 1000);
         assert!(close(c.update(r(0)).setpoint, 0.55, 1e-4));
         assert!(close(c.update(r(1)).setpoint, 0.65, 1e-4));
         // 2.25 N at 0.1 N per sample: 22.5 → reached on the 23rd sample.
@@ -624,7 +624,7 @@ mod tests {
         // Switch to K = 500: without the bump u would jump to 500·0.0154 = 7.7 V.
         let mut c = ctl(ControllerConfig::default());
         c.set_setpoint(Newtons(2.7));
-        let r = |k: u64| Readings::new(gauge(2.0), Some(Volts(0.0)), k * 1000);
+        let r = |k: u64| SensorReadings::new(gauge(2.0), Some(Volts(0.0)), k * 1000);
         let before = c.update(r(0)).control;
         assert!(close(before, 4.62, 1e-3));
         c.set_gains(Law::Fig1, 500.0, 30.0).unwrap();
@@ -647,7 +647,7 @@ mod tests {
         // u = 6.6 − 1.98·0.135335 = 6.33204 V.
         let mut c = ctl(ControllerConfig::default());
         c.set_setpoint(Newtons(2.7));
-        let r = |k: u64| Readings::new(gauge(2.0), Some(Volts(0.0)), k * 1000);
+        let r = |k: u64| SensorReadings::new(gauge(2.0), Some(Volts(0.0)), k * 1000);
         assert!(close(c.update(r(0)).control, 4.62, 1e-3));
         c.set_setpoint_bumpless(Newtons(3.0));
         assert!(close(c.update(r(1)).control, 4.62, 1e-3));
@@ -670,7 +670,7 @@ mod tests {
             ..ControllerConfig::default()
         });
         c.set_setpoint(Newtons(2.7));
-        let r = |k: u64| Readings::new(gauge(2.0), Some(Volts(0.0)), k * 1000);
+        let r = |k: u64| SensorReadings::new(gauge(2.0), Some(Volts(0.0)), k * 1000);
         c.update(r(0));
         c.set_gains(Law::Fig1, 500.0, 30.0).unwrap();
         assert!(close(c.update(r(1)).control, 7.7, 1e-3));
@@ -814,10 +814,10 @@ mod tests {
     fn tare_uses_the_last_reading() {
         let mut c = ctl(ControllerConfig::default());
         // Unloaded reading 2.522 V → tare 0.022 V; then 2.566 V is 0.044/0.044 = 1 N.
-        c.update(Readings::new(Volts(2.522), Some(Volts(0.0)), 0));
+        c.update(SensorReadings::new(Volts(2.522), Some(Volts(0.0)), 0));
         c.tare().unwrap();
         assert!(close(c.config().gauge.tare.0, 0.022, 1e-6));
-        let out = c.update(Readings::new(Volts(2.566), Some(Volts(0.0)), 1000));
+        let out = c.update(SensorReadings::new(Volts(2.566), Some(Volts(0.0)), 1000));
         assert!(close(out.force, 1.0, 1e-4));
     }
 
@@ -825,12 +825,15 @@ mod tests {
     fn open_loop_update_obeys_the_supervisor() {
         let mut c = ctl(ControllerConfig::default());
         // 7 V open-loop step (Fig. 18a): 7/15 = 0.466667 duty, closing.
-        let out = c.update_open_loop(Readings::new(gauge(1.0), Some(Volts(0.0)), 0), Volts(7.0));
+        let out = c.update_open_loop(
+            SensorReadings::new(gauge(1.0), Some(Volts(0.0)), 0),
+            Volts(7.0),
+        );
         assert!(close(out.duty.get(), 0.466_667, 1e-6));
         assert_eq!(out.control, 7.0);
         // Past the force limit the motor stops at once, open-loop or not.
         let out = c.update_open_loop(
-            Readings::new(gauge(25.5), Some(Volts(0.0)), 1000),
+            SensorReadings::new(gauge(25.5), Some(Volts(0.0)), 1000),
             Volts(7.0),
         );
         assert_eq!(out.fault, Some(Fault::ForceLimit));
@@ -841,7 +844,7 @@ mod tests {
     fn reset_clears_the_latch_and_trip_sets_it() {
         let mut c = ctl(ControllerConfig::default());
         c.set_setpoint(Newtons(2.7));
-        let r = |k: u64| Readings::new(gauge(1.0), Some(Volts(0.0)), k * 1000);
+        let r = |k: u64| SensorReadings::new(gauge(1.0), Some(Volts(0.0)), k * 1000);
         c.trip(Fault::External);
         assert_eq!(c.update(r(0)).fault, Some(Fault::External));
         assert_eq!(c.update(r(1)).duty.get(), 0.0);

@@ -59,7 +59,7 @@ use num_traits::Float;
 use piezogrip_units::{Newtons, Seconds, Volts};
 
 use crate::conditioning::{ADDER_VOLTS_PER_NEWTON, RATE_SENSOR_SLOPE};
-use crate::controller::{Controller, ControllerConfig, ForceController, Output, Readings};
+use crate::controller::{Controller, ControllerConfig, ForceController, Output, SensorReadings};
 use crate::error::{Error, at_least, at_most, non_negative, positive};
 use crate::slip::ReflexConfig;
 use crate::supervisor::Fault;
@@ -466,7 +466,7 @@ impl Grasp {
     /// [`Grasp::update`] with the slip detector's verdict for this control sample: `slip` true
     /// when a slip onset was detected since the last update. In Lift it is counted and, with the
     /// reflex enabled, raises the target (capped at the force limit), which is then held.
-    pub fn update_with_slip(&mut self, readings: Readings, slip: bool) -> Output {
+    pub fn update_with_slip(&mut self, readings: SensorReadings, slip: bool) -> Output {
         if slip && self.status.state == GraspState::Lift {
             self.status.slipped = true;
             self.status.slip_count = self.status.slip_count.wrapping_add(1);
@@ -487,7 +487,7 @@ impl Grasp {
 
     /// One sample: runs the state's motor command through the controller (supervised), then the
     /// transitions. Contact is recorded in the same update as the rate spike that shows it.
-    pub fn update(&mut self, readings: Readings) -> Output {
+    pub fn update(&mut self, readings: SensorReadings) -> Output {
         let now = readings.now_us;
         let since = *self.status.since_us.get_or_insert(now);
         let elapsed = now.saturating_sub(since);
@@ -640,7 +640,7 @@ impl Grasp {
 }
 
 impl Controller for Grasp {
-    fn update(&mut self, readings: Readings) -> Output {
+    fn update(&mut self, readings: SensorReadings) -> Output {
         Grasp::update(self, readings)
     }
     fn trip(&mut self, fault: Fault) {
@@ -658,8 +658,8 @@ mod tests {
     }
 
     /// One sample at `k` ms with force `n` N and film `p` V.
-    fn at(k: u64, n: f32, p: f32) -> Readings {
-        Readings::new(gauge(n), Some(Volts(p)), k * 1000)
+    fn at(k: u64, n: f32, p: f32) -> SensorReadings {
+        SensorReadings::new(gauge(n), Some(Volts(p)), k * 1000)
     }
 
     fn grasp() -> Grasp {

@@ -14,8 +14,8 @@ use embedded_hal::digital::{self, OutputPin, PinState};
 use embedded_hal::pwm::{self, SetDutyCycle};
 use piezogrip_units::{Duty, Volts};
 
-use crate::controller::{Controller, Output, Readings};
-use crate::output::{Direction, Drive};
+use crate::controller::{Controller, Output, SensorReadings};
+use crate::output::{Direction, MotorCommand};
 use crate::supervisor::Fault;
 
 /// Sensor error kinds, portable across drivers (after embedded-hal's per-module `ErrorKind`s).
@@ -146,7 +146,7 @@ impl<P: SetDutyCycle, D: OutputPin> MotorDriver<P, D> {
     }
 
     /// Applies a drive: on a change of direction the PWM goes off, then the pin, then the duty.
-    pub fn apply(&mut self, drive: Drive) -> Result<(), DriveError<P::Error, D::Error>> {
+    pub fn apply(&mut self, drive: MotorCommand) -> Result<(), DriveError<P::Error, D::Error>> {
         if self.applied != Some(drive.direction) {
             self.pwm
                 .set_duty_cycle_fully_off()
@@ -241,7 +241,9 @@ where
             Some(Ok(v)) => Some(v),
             Some(Err(e)) => return Err(self.sensor_failed(LoopError::RateSensor(e.kind()))),
         };
-        let out = self.controller.update(Readings::new(gauge, pvdf, now_us));
+        let out = self
+            .controller
+            .update(SensorReadings::new(gauge, pvdf, now_us));
         match self.motor.apply(out.drive()) {
             Ok(()) => Ok(out),
             Err(DriveError::Pwm(e)) => Err(LoopError::Pwm(pwm::Error::kind(&e))),

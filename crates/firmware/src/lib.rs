@@ -17,10 +17,10 @@
 //!   thesis: K = 300, ℓ = 25 (Test 1) and K = 500, ℓ = 30 (Test 2), §4.1.
 //! * **Sign.** u > 0 closes the jaws (the force rises): [`Direction::Close`]; u < 0 opens
 //!   ([`Direction::Open`]). u = 0 gives duty 0 and keeps the last direction (`Close` before any).
-//! * **Raw strain gauge** ([`Readings::strain_gauge`]): volts at the ADC including the 2.5 V bias
+//! * **Raw strain gauge** ([`SensorReadings::strain_gauge`]): volts at the ADC including the 2.5 V bias
 //!   of Fig. 13: force = (v − 2.5 − tare) / 0.044 N. A reading within 5 mV of the 0 V or 5 V
 //!   rail, or outside them, is a fault ([`GaugeConfig`]).
-//! * **Raw PVDF** ([`Readings::pvdf`]): volts at the buffer output of Fig. 14, ≈ R(s)·F_V with
+//! * **Raw PVDF** ([`SensorReadings::pvdf`]): volts at the buffer output of Fig. 14, ≈ R(s)·F_V with
 //!   R(s) = 10⁶·s/(s² + 1.4·10⁴·s + 1.8·10⁹); at low frequency
 //!   rate_V ≈ [`RATE_SENSOR_SLOPE`] × dF_V/dt = 5.556·10⁻⁴ s × dF_V/dt. A software gain
 //!   ([`PvdfConfig::gain`], default 1), an optional low-pass and a drift high-pass follow.
@@ -35,7 +35,7 @@
 //!
 //! ```
 //! use piezogrip_firmware::{
-//!     ControllerConfig, Direction, ForceController, Law, RateSource, Readings,
+//!     ControllerConfig, Direction, ForceController, Law, RateSource, SensorReadings,
 //! };
 //! use piezogrip_firmware::units::{Newtons, Seconds, Volts};
 //!
@@ -50,7 +50,7 @@
 //! let mut ctl = ForceController::try_new(cfg)?;
 //! ctl.set_setpoint(Newtons(2.7));
 //! // 2.62 V at the gauge is (2.62 − 2.5)/0.044 = 2.727 N: slightly above the setpoint.
-//! let out = ctl.update(Readings { strain_gauge: Volts(2.62), pvdf: Some(Volts(0.001)), now_us: 1000 });
+//! let out = ctl.update(SensorReadings { strain_gauge: Volts(2.62), pvdf: Some(Volts(0.001)), now_us: 1000 });
 //! // At the adder's 22 mV/N: r = 2.7·0.022 = 0.0594 V, F = 2.727·0.022 = 0.06 V, so
 //! // u = 300·(0.0594 − 0.06 − 25·0) = −0.18 V (the film's high-pass starts at 0): open at 1.2 %.
 //! assert!((out.control + 0.18).abs() < 1e-3);
@@ -63,12 +63,12 @@
 //! The grasp sequence wraps a controller:
 //!
 //! ```
-//! use piezogrip_firmware::{Grasp, GraspConfig, GraspState, Readings};
+//! use piezogrip_firmware::{Grasp, GraspConfig, GraspState, SensorReadings};
 //! use piezogrip_firmware::units::{Newtons, Volts};
 //!
 //! let mut grasp = Grasp::try_new(GraspConfig::default())?;
 //! grasp.start(Newtons(2.7))?;
-//! let cmd = grasp.update(Readings::new(Volts(2.5), Some(Volts(0.0)), 0));
+//! let cmd = grasp.update(SensorReadings::new(Volts(2.5), Some(Volts(0.0)), 0));
 //! assert_eq!(grasp.status().state, GraspState::Approach);
 //! assert!((cmd.duty.get() - 0.3).abs() < 1e-6); // closing at the approach duty
 //! # Ok::<(), piezogrip_firmware::Error>(())
@@ -78,8 +78,8 @@
 //!
 //! * [`ForceController::try_new`]`(ControllerConfig) -> Result<ForceController, Error>`;
 //!   [`ControllerConfig::thesis_test1`] / [`ControllerConfig::thesis_test2`] are §4.1's settings.
-//! * [`ForceController::update`]`(&mut self, Readings) -> Output`: one closed-loop sample;
-//!   [`ForceController::update_open_loop`]`(&mut self, Readings, Volts<f32>) -> Output` commands a
+//! * [`ForceController::update`]`(&mut self, SensorReadings) -> Output`: one closed-loop sample;
+//!   [`ForceController::update_open_loop`]`(&mut self, SensorReadings, Volts<f32>) -> Output` commands a
 //!   motor voltage instead of the law (open-loop step tests, §3.1), still supervised.
 //! * [`ForceController::set_setpoint`] (a step, or ramped with `setpoint_ramp`),
 //!   [`ForceController::set_setpoint_bumpless`], [`ForceController::preset_setpoint`],
@@ -88,7 +88,7 @@
 //! * [`Output`] carries `duty`, `direction`, `control` (u before saturation, V), `force` (N),
 //!   `force_signal` and `rate` (V at the adder), `setpoint` (N) and the latched `fault`.
 //! * [`Grasp::try_new`]`(GraspConfig)`, [`Grasp::start`]`(Newtons)`, [`Grasp::release`],
-//!   [`Grasp::reset`], [`Grasp::update`]`(Readings) -> Output`, [`Grasp::status`]` -> GraspStatus`.
+//!   [`Grasp::reset`], [`Grasp::update`]`(SensorReadings) -> Output`, [`Grasp::status`]` -> GraspStatus`.
 //! * The [`Controller`] trait is implemented by both, for code that drives either.
 //!
 //! All of these are `Copy`, fixed-size and allocation-free; `update` never panics.
@@ -141,11 +141,11 @@ pub use conditioning::{
 };
 pub use controller::{
     Controller, ControllerConfig, ForceController, MAX_SAMPLE_PERIOD, MIN_SAMPLE_PERIOD, Output,
-    Readings,
+    SensorReadings,
 };
 pub use error::Error;
 pub use grasp::{Grasp, GraspConfig, GraspState, GraspStatus, Timeout};
 pub use law::{Law, ParseLawError, RateSource, SetpointRamp};
-pub use output::{DeadZone, Direction, Dispatcher, Drive, OutputConfig};
+pub use output::{DeadZone, Direction, Dispatcher, MotorCommand, OutputConfig};
 pub use slip::{ReflexConfig, SlipDetector, SlipDetectorConfig, SlipSample};
 pub use supervisor::{Fault, FaultSet, MAX_FORCE, Supervisor, SupervisorConfig};

@@ -32,14 +32,14 @@ pub enum Direction {
 
 /// A motor command: the PWM duty in [0, 1] and the dispatcher's direction.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Drive {
+pub struct MotorCommand {
     /// Fraction of each PWM period the bridge conducts, in [0, 1].
     pub duty: Duty<f32>,
     /// Which half of the bridge the pulses go to.
     pub direction: Direction,
 }
 
-impl Drive {
+impl MotorCommand {
     /// Motor off (duty 0) with the given direction line.
     pub fn off(direction: Direction) -> Self {
         Self {
@@ -172,14 +172,14 @@ impl Dispatcher {
 
     /// The drive for a (saturated) control voltage `u`, V; remembers the direction.
     #[inline]
-    pub fn dispatch(&mut self, u: f32) -> Drive {
+    pub fn dispatch(&mut self, u: f32) -> MotorCommand {
         if u > 0.0 {
             self.last = Direction::Close;
         } else if u < 0.0 {
             self.last = Direction::Open;
         } else {
             // u == 0 (either sign of zero) or NaN: motor off, direction unchanged.
-            return Drive::off(self.last);
+            return MotorCommand::off(self.last);
         }
         let m = u.abs();
         let m = if m < self.band {
@@ -187,7 +187,7 @@ impl Dispatcher {
         } else {
             self.offset + m * self.slope_out
         };
-        Drive {
+        MotorCommand {
             duty: Duty::clamped(m * self.inv_full_scale),
             direction: self.last,
         }
@@ -195,8 +195,8 @@ impl Dispatcher {
 
     /// Motor off, direction line unchanged (the supervisor's safe state).
     #[inline]
-    pub fn off(&self) -> Drive {
-        Drive::off(self.last)
+    pub fn off(&self) -> MotorCommand {
+        MotorCommand::off(self.last)
     }
 
     /// The last direction commanded.
@@ -235,13 +235,13 @@ mod tests {
     fn zero_and_nan_keep_the_last_direction() {
         let mut d = pwm();
         // Before anything: Close.
-        assert_eq!(d.dispatch(0.0), Drive::off(Direction::Close));
+        assert_eq!(d.dispatch(0.0), MotorCommand::off(Direction::Close));
         d.dispatch(-1.0);
-        assert_eq!(d.dispatch(0.0), Drive::off(Direction::Open));
-        assert_eq!(d.dispatch(-0.0), Drive::off(Direction::Open));
-        assert_eq!(d.dispatch(f32::NAN), Drive::off(Direction::Open));
+        assert_eq!(d.dispatch(0.0), MotorCommand::off(Direction::Open));
+        assert_eq!(d.dispatch(-0.0), MotorCommand::off(Direction::Open));
+        assert_eq!(d.dispatch(f32::NAN), MotorCommand::off(Direction::Open));
         d.dispatch(1.0);
-        assert_eq!(d.dispatch(0.0), Drive::off(Direction::Close));
+        assert_eq!(d.dispatch(0.0), MotorCommand::off(Direction::Close));
     }
 
     #[test]

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use piezogrip_firmware::{
     ControllerConfig, Error, Fault, ForceController, Grasp, GraspConfig, GraspStatus, Output,
-    Readings,
+    SensorReadings,
 };
 
 fn sources() -> Vec<(String, String)> {
@@ -83,7 +83,7 @@ fn state_is_plain_copy_data() {
     copy::<ControllerConfig>();
     copy::<GraspConfig>();
     copy::<GraspStatus>();
-    copy::<Readings>();
+    copy::<SensorReadings>();
     copy::<Output>();
     copy::<Fault>();
     copy::<Error>();

@@ -15,7 +15,7 @@
 //! K = 500, ℓ = 0 (36 % without the saturation) and not at all with ℓ = 30.
 
 use piezogrip_firmware::units::{Newtons, Volts};
-use piezogrip_firmware::{ControllerConfig, ForceController, Law, RateSource, Readings};
+use piezogrip_firmware::{ControllerConfig, ForceController, Law, RateSource, SensorReadings};
 
 const B0: f64 = 830.0 * 5.2;
 const B1: f64 = 830.0;
@@ -53,7 +53,7 @@ fn step_response(config: ControllerConfig) -> (f64, f64) {
         let f_v = B0 * x[0] + B1 * x[1];
         let df_v = B0 * x[1] + B1 * x[2];
         // The gauge reads 44 mV/N: twice the adder's 22 mV/N.
-        let out = ctl.update(Readings::new(
+        let out = ctl.update(SensorReadings::new(
             Volts(2.5 + (2.0 * f_v) as f32),
             Some(Volts((R0 * df_v) as f32)),
             k * 1000,

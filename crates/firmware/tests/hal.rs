@@ -13,8 +13,8 @@ use piezogrip_firmware::hal::{
 };
 use piezogrip_firmware::units::{Duty, Newtons, Volts};
 use piezogrip_firmware::{
-    ControllerConfig, Direction, Drive, Fault, ForceController, Grasp, GraspConfig, GraspState,
-    RateSource,
+    ControllerConfig, Direction, Fault, ForceController, Grasp, GraspConfig, GraspState,
+    MotorCommand, RateSource,
 };
 
 /// What the fake hardware saw, in order.
@@ -123,7 +123,7 @@ fn duty_counts_round_to_nearest() {
 #[test]
 fn direction_change_turns_the_pwm_off_first() {
     let (mut m, log) = motor(1000);
-    let drive = |d: f32, dir| Drive {
+    let drive = |d: f32, dir| MotorCommand {
         duty: Duty::clamped(d),
         direction: dir,
     };
@@ -157,7 +157,7 @@ fn driver_errors_say_which_part_failed() {
     pin.fail = true;
     let mut m = MotorDriver::new(pwm, pin, PinState::Low);
     assert_eq!(
-        m.apply(Drive::off(Direction::Close)),
+        m.apply(MotorCommand::off(Direction::Close)),
         Err(DriveError::Direction(digital::ErrorKind::Other))
     );
     (pwm, pin) = m.release();
@@ -165,7 +165,7 @@ fn driver_errors_say_which_part_failed() {
     pin.fail = false;
     let mut m = MotorDriver::new(pwm, pin, PinState::Low);
     assert_eq!(
-        m.apply(Drive::off(Direction::Close)),
+        m.apply(MotorCommand::off(Direction::Close)),
         Err(DriveError::Pwm(pwm::ErrorKind::Other))
     );
 }

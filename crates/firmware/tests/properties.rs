@@ -5,7 +5,7 @@
 use piezogrip_firmware::units::{Newtons, Volts};
 use piezogrip_firmware::{
     ControllerConfig, Direction, Fault, ForceController, Grasp, GraspConfig, Law, Output,
-    RateSource, Readings,
+    RateSource, SensorReadings,
 };
 use proptest::prelude::*;
 
@@ -32,7 +32,7 @@ fn pvdf() -> impl Strategy<Value = Option<f32>> {
 }
 
 /// A sequence of readings; time usually advances by 1 ms, sometimes jumps or goes back.
-fn readings(len: usize) -> impl Strategy<Value = Vec<Readings>> {
+fn readings(len: usize) -> impl Strategy<Value = Vec<SensorReadings>> {
     prop::collection::vec(
         (
             volts(),
@@ -46,7 +46,7 @@ fn readings(len: usize) -> impl Strategy<Value = Vec<Readings>> {
         v.into_iter()
             .map(|(g, p, dt)| {
                 t = t.saturating_add_signed(dt);
-                Readings::new(Volts(g), p.map(Volts), t)
+                SensorReadings::new(Volts(g), p.map(Volts), t)
             })
             .collect()
     })
@@ -148,7 +148,7 @@ proptest! {
                 ctl.reset();
             }
             let pvdf = if film { Some(Volts(p)) } else { None };
-            let out = ctl.update(Readings::new(Volts(g), pvdf, k as u64 * 1000));
+            let out = ctl.update(SensorReadings::new(Volts(g), pvdf, k as u64 * 1000));
             check(&out, limit)?;
         }
     }
@@ -197,10 +197,10 @@ proptest! {
         }).unwrap();
         ctl.set_setpoint(Newtons(2.7));
         for k in 0..n {
-            let out = ctl.update(Readings::new(Volts(good), None, k as u64 * 1000));
+            let out = ctl.update(SensorReadings::new(Volts(good), None, k as u64 * 1000));
             prop_assert_eq!(out.fault, None);
         }
-        let out = ctl.update(Readings::new(Volts(bad), None, n as u64 * 1000));
+        let out = ctl.update(SensorReadings::new(Volts(bad), None, n as u64 * 1000));
         prop_assert_eq!(out.fault, Some(Fault::GaugeNonFinite));
         prop_assert_eq!(out.duty.get(), 0.0);
     }
@@ -213,10 +213,10 @@ proptest! {
         let mut ctl = ForceController::try_new(ControllerConfig::default()).unwrap();
         ctl.set_setpoint(Newtons(2.7));
         for k in 0..n {
-            let out = ctl.update(Readings::new(Volts(2.55), Some(Volts(0.0)), k as u64 * 1000));
+            let out = ctl.update(SensorReadings::new(Volts(2.55), Some(Volts(0.0)), k as u64 * 1000));
             prop_assert_eq!(out.fault, None);
         }
-        let out = ctl.update(Readings::new(Volts(rail), Some(Volts(0.0)), n as u64 * 1000));
+        let out = ctl.update(SensorReadings::new(Volts(rail), Some(Volts(0.0)), n as u64 * 1000));
         prop_assert_eq!(out.fault, Some(Fault::GaugeRail));
         prop_assert_eq!(out.duty.get(), 0.0);
     }
@@ -234,9 +234,9 @@ proptest! {
         let (value, fault) = bad;
         let mut ctl = ForceController::try_new(ControllerConfig::default()).unwrap();
         for k in 0..n {
-            ctl.update(Readings::new(Volts(2.55), Some(Volts(0.0)), k as u64 * 1000));
+            ctl.update(SensorReadings::new(Volts(2.55), Some(Volts(0.0)), k as u64 * 1000));
         }
-        let out = ctl.update(Readings::new(Volts(2.55), Some(Volts(value)), n as u64 * 1000));
+        let out = ctl.update(SensorReadings::new(Volts(2.55), Some(Volts(value)), n as u64 * 1000));
         prop_assert_eq!(out.fault, Some(fault));
         prop_assert_eq!(out.duty.get(), 0.0);
     }
@@ -252,12 +252,12 @@ proptest! {
         let mut ctl = ForceController::try_new(cfg).unwrap();
         ctl.set_setpoint(Newtons(limit));
         for k in 0..n {
-            ctl.update(Readings::new(Volts(2.5 + 0.044 * 0.5), Some(Volts(0.0)), k as u64 * 1000));
+            ctl.update(SensorReadings::new(Volts(2.5 + 0.044 * 0.5), Some(Volts(0.0)), k as u64 * 1000));
         }
         let force = limit + excess;
         let v = 2.5 + 0.044 * force;
         prop_assume!(v < 4.995); // stays below the gauge rail, so the limit is what trips
-        let out = ctl.update(Readings::new(Volts(v), Some(Volts(0.0)), n as u64 * 1000));
+        let out = ctl.update(SensorReadings::new(Volts(v), Some(Volts(0.0)), n as u64 * 1000));
         prop_assert_eq!(out.fault, Some(Fault::ForceLimit));
         prop_assert_eq!(out.duty.get(), 0.0);
     }

@@ -20,7 +20,7 @@ use crate::message::{
 };
 use piezogrip_firmware::units::{Newtons, Volts};
 use piezogrip_firmware::{
-    Fault, ForceController, Grasp, GraspConfig, GraspState, Output, Readings,
+    Fault, ForceController, Grasp, GraspConfig, GraspState, Output, SensorReadings,
 };
 
 /// A stopwatch bracketing each `update` (the image's SysTick; on a host, nothing).
@@ -289,7 +289,7 @@ impl Device {
     /// One control sample: the firmware's `update` on the readings, metered; the drive, and
     /// telemetry when due.
     pub fn sample<M: Meter>(&mut self, s: Sample, meter: &mut M) -> Replies {
-        let readings = Readings::new(Volts(s.strain_gauge), s.pvdf.map(Volts), s.now_us);
+        let readings = SensorReadings::new(Volts(s.strain_gauge), s.pvdf.map(Volts), s.now_us);
         self.now_us = s.now_us;
         if self.watchdog_us > 0
             && !self.link_lost
@@ -422,13 +422,13 @@ impl Device {
 /// The force controller's `update`, kept out of line so that the image's disassembly shows the
 /// update path as one symbol (`force_update`) for the no-library-call check.
 #[inline(never)]
-pub fn force_update(c: &mut ForceController, readings: Readings) -> Output {
+pub fn force_update(c: &mut ForceController, readings: SensorReadings) -> Output {
     c.update(readings)
 }
 
 /// The grasp sequencer's `update`, out of line (`grasp_update`).
 #[inline(never)]
-pub fn grasp_update(g: &mut Grasp, readings: Readings) -> Output {
+pub fn grasp_update(g: &mut Grasp, readings: SensorReadings) -> Output {
     g.update(readings)
 }
 

@@ -107,7 +107,7 @@ impl Setup {
     }
 }
 
-/// One sample of the sensors (the firmware's `Readings`).
+/// One sample of the sensors (the firmware's `SensorReadings`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
     /// Strain-gauge amplifier output at the ADC, V, with its bias.

@@ -134,24 +134,11 @@ pub struct PilRun {
     pub wall: Duration,
 }
 
+/// Plant steps per controller sample (the apparatus's own check).
 fn every(apparatus: &Apparatus, sample_rate: f64) -> Result<u64> {
-    let dt = apparatus.simulation.dt;
-    let steps = 1.0 / (sample_rate * dt);
-    if !(sample_rate.is_finite()
-        && sample_rate > 0.0
-        && steps >= 1.0
-        && (steps - steps.round()).abs() < 1e-6)
-    {
-        return Err(Error::InvalidOption {
-            parameter: "sample_rate",
-            value: sample_rate,
-            expected: format!(
-                "a rate whose period is a whole number of plant steps (dt = {dt} s), at most {:.0} Hz",
-                1.0 / dt
-            ),
-        });
-    }
-    Ok(steps.round() as u64)
+    apparatus
+        .steps_per_sample(sample_rate)
+        .map_err(|e| Error::Sim(e.into()))
 }
 
 /// The force controller's configuration for force-step and impact, as

@@ -212,6 +212,38 @@ impl Apparatus {
         self.gauge.sensitivity * self.electronics.offset_gain
     }
 
+    /// Plant steps per controller sample at `rate` Hz: the sample period must be a whole number
+    /// (≥ 1) of `simulation.dt` (a controller that samples between plant steps would see
+    /// stale readings). The error names the rate, the step and the two nearest rates that fit.
+    pub fn steps_per_sample(&self, rate: f64) -> Result<u64> {
+        let dt = self.simulation.dt;
+        let steps = 1.0 / (rate * dt);
+        if rate.is_finite() && rate > 0.0 && steps >= 1.0 && (steps - steps.round()).abs() < 1e-6 {
+            return Ok(steps.round() as u64);
+        }
+        // Rates to the millihertz, not to the last bit.
+        let hz = |r: f64| (r * 1e3).round() / 1e3;
+        let nearest = if steps.is_finite() && steps >= 1.0 {
+            let (a, b) = (steps.floor().max(1.0), steps.ceil());
+            format!(
+                "; the nearest are {} and {} Hz",
+                hz(1.0 / (b * dt)),
+                hz(1.0 / (a * dt))
+            )
+        } else {
+            String::new()
+        };
+        Err(Error::OutOfRange {
+            parameter: "sample rate (Hz)".into(),
+            value: rate,
+            allowed: format!(
+                "a rate whose period is a whole number of the simulator's {dt} s steps, at most \
+                 {} Hz{nearest}",
+                hz(1.0 / dt)
+            ),
+        })
+    }
+
     /// Checks every field and the step against the fastest modes.
     pub fn validate(&self) -> Result<()> {
         self.electronics.validate("electronics")?;
@@ -367,6 +399,27 @@ impl Apparatus {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn steps_per_sample_divides_the_period_by_the_step() {
+        let a = Apparatus::rhino_xr1();
+        let dt = a.simulation.dt;
+        // 1 kHz at 20 µs: 50 steps; the fastest rate is one step per sample.
+        assert_eq!(
+            a.steps_per_sample(1000.0).unwrap(),
+            (1e-3 / dt).round() as u64
+        );
+        assert_eq!(a.steps_per_sample(1.0 / dt).unwrap(), 1);
+        // Between two whole numbers: refused, naming the two rates that fit.
+        let e = a.steps_per_sample(1234.0).unwrap_err().to_string();
+        assert!(
+            e.contains("1234") && e.contains("1250") && e.contains("1219.512"),
+            "{e}"
+        );
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 2.0 / dt] {
+            assert!(a.steps_per_sample(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn default_is_valid_and_round_trips() {

@@ -3,7 +3,7 @@
 use crate::args::{bad, finite};
 use piezogrip_firmware::units::{Hertz, Newtons, Seconds, Volts};
 use piezogrip_firmware::{
-    ControllerConfig, Direction, Fault, ForceController, Output, RateSource, Readings,
+    ControllerConfig, Direction, Fault, ForceController, Output, RateSource, SensorReadings,
 };
 use pyo3::prelude::*;
 
@@ -151,7 +151,7 @@ impl PyForceController {
         // Non-finite readings are the supervisor's to judge (it latches a fault), not an error.
         Ok(self
             .inner
-            .update(Readings {
+            .update(SensorReadings {
                 strain_gauge: Volts(strain_gauge as f32),
                 pvdf: pvdf.map(|v| Volts(v as f32)),
                 now_us,

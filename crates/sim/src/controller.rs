@@ -8,7 +8,7 @@
 
 use crate::error::{Error, Result};
 use piezogrip_firmware::units::{Newtons, Volts};
-use piezogrip_firmware::{ControllerConfig, Direction, ForceController, Readings as FwReadings};
+use piezogrip_firmware::{ControllerConfig, Direction, ForceController, SensorReadings};
 use piezogrip_plant::{Apparatus, Drive, Readings, Reference};
 use piezogrip_thesis::LoopKind;
 
@@ -235,7 +235,7 @@ impl LoopController for Firmware {
                 self.last_setpoint = setpoint;
             }
             let now_us = (time * 1e6).round() as u64;
-            let out = self.ctl.update(FwReadings::new(
+            let out = self.ctl.update(SensorReadings::new(
                 Volts(r.gauge_volts as f32),
                 Some(Volts(r.rate_signal as f32)),
                 now_us,

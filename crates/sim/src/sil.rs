@@ -16,9 +16,7 @@ use crate::scenarios::{ControllerChoice, Scenario, ScenarioOptions, run_scenario
 use crate::summary::Summary;
 use crate::trace::Trace;
 use piezogrip_firmware::units::{Newtons, Volts};
-use piezogrip_firmware::{
-    ControllerConfig, Grasp, GraspConfig, GraspState, Law, Readings as FwReadings,
-};
+use piezogrip_firmware::{ControllerConfig, Grasp, GraspConfig, GraspState, Law, SensorReadings};
 use piezogrip_plant::{Apparatus, Drive, Initial, Readings, Reference};
 use piezogrip_thesis::LoopKind;
 use rayon::prelude::*;
@@ -248,7 +246,7 @@ impl LoopController for GraspBlock {
     fn control(&mut self, time: f64, _reference: f64, r: &Readings) -> Control {
         if self.k.is_multiple_of(self.every) {
             let now_us = (time * 1e6).round() as u64;
-            let out = self.grasp.update(FwReadings::new(
+            let out = self.grasp.update(SensorReadings::new(
                 Volts(r.gauge_volts as f32),
                 Some(Volts(r.rate_signal as f32)),
                 now_us,

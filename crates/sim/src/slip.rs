@@ -412,7 +412,7 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
             }
             let r = plant.last_readings();
             let out = grasp.update_with_slip(
-                piezogrip_firmware::Readings::new(
+                piezogrip_firmware::SensorReadings::new(
                     Volts(r.gauge_volts as f32),
                     Some(Volts(film_last as f32)),
                     (t * 1e6).round() as u64,

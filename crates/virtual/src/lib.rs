@@ -673,21 +673,7 @@ impl Rig {
         seed: u64,
     ) -> Result<Self, Error> {
         apparatus.validate()?;
-        let dt = apparatus.simulation.dt;
-        let steps = 1.0 / (sample_rate * dt);
-        if !(sample_rate.is_finite()
-            && sample_rate > 0.0
-            && steps >= 1.0
-            && (steps - steps.round()).abs() < 1e-6)
-        {
-            return Err(Error::InvalidOption {
-                parameter: "sample_rate",
-                value: sample_rate,
-                expected: format!(
-                    "a rate whose period is a whole number of plant steps (dt = {dt} s)"
-                ),
-            });
-        }
+        let every = apparatus.steps_per_sample(sample_rate)?;
         if !(gap.is_finite() && gap > 0.0 && gap <= 0.1) {
             return Err(Error::InvalidOption {
                 parameter: "gap",
@@ -712,7 +698,7 @@ impl Rig {
         Ok(Self {
             device,
             plant,
-            every: steps.round() as u64,
+            every,
             full_scale: apparatus.power.full_scale,
             contact_time: None,
             peak_force: 0.0,

@@ -55,16 +55,16 @@ fn sample_rate(hz: f64, apparatus: &Apparatus) -> Result<f64> {
             crate::args::num(dt)
         )));
     }
-    let steps = 1.0 / (hz * dt);
-    if (steps - steps.round()).abs() > 1e-3 {
-        let (a, b) = (steps.floor().max(1.0), steps.ceil());
+    // The whole-number check is the apparatus's own (the simulator, the virtual gripper and
+    // the PIL run use the same).
+    if let Err(e) = apparatus.steps_per_sample(hz) {
+        let why = match e {
+            piezogrip_plant::Error::OutOfRange { allowed, .. } => allowed,
+            other => other.to_string(),
+        };
         return Err(crate::error::usage_msg(format!(
-            "--sample-rate {}: its period must be a whole number of the simulator's {} s steps; \
-             the nearest rates are {} and {} Hz",
-            crate::args::num(hz),
-            crate::args::num(dt),
-            crate::args::num(1.0 / (b * dt)),
-            crate::args::num(1.0 / (a * dt))
+            "--sample-rate {}: expected {why}",
+            crate::args::num(hz)
         )));
     }
     Ok(hz)
