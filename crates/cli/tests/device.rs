@@ -2,9 +2,8 @@
 //! port 0: exit codes, the grasp's printed result, the JSON-lines GripperCommand interface.
 //!
 //! Independent checks: the printed measured force is compared with the request (the firmware's
-//! settle tolerance, 0.1 N) and the simulated plant's own contact force with the request within
-//! 5 % (the hold turns the motor off and the object relaxes: `device accuracy` measures −3.5 %
-//! at 5 N on the default object).
+//! settle tolerance, 0.1 N) and, for `device accuracy`, the simulated plant's own contact force
+//! after the hold settled with the request within 2 % (issue 13's contract).
 
 mod common;
 use common::fails;
@@ -154,6 +153,49 @@ fn usage_errors_exit_2_and_an_unreachable_device_exits_1() {
     let (code, err) = fails(&["device", "--connect", &at, "grasp", "--force", "30"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("max_effort"), "{err}");
+}
+
+#[test]
+fn accuracy_holds_the_requested_force_within_two_percent_as_the_plant_measures_it() {
+    // The CSV's achieved force is the plant's own contact force after the hold settled: compared
+    // with the request, not with anything the firmware reported.
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("accuracy.csv");
+    let out = bin()
+        .args([
+            "device",
+            "accuracy",
+            "--forces",
+            "0.5,5",
+            "--stiffness",
+            "1",
+            "--csv",
+        ])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{text}");
+    for (row, requested) in rows.iter().zip([0.5, 5.0]) {
+        let asked: f64 = row[1].parse().unwrap();
+        let achieved: f64 = row[2].parse().unwrap();
+        assert_eq!(asked, requested);
+        assert!(
+            (achieved / requested - 1.0).abs() <= 0.02,
+            "{achieved} N for {requested} N"
+        );
+        assert_eq!(row[10], "true", "reached_goal: {text}");
+    }
 }
 
 #[test]

@@ -585,7 +585,10 @@ fn accuracy(d: &DeviceArgs, a: &DeviceAccuracyArgs) -> Result<()> {
     } else {
         let factors = list("--stiffness", &a.stiffness)?;
         let apparatus = load_apparatus(a.apparatus.path.as_deref())?;
-        piezogrip_virtual::accuracy::run(&apparatus, &forces, &factors)
+        // In simulated time, device and plant in lock step (the virtual gripper without its
+        // socket): the hold settles for `SETTLE` of the plant's clock before the plant's force
+        // is read, whatever the host's load.
+        piezogrip_virtual::accuracy::simulate_table(&apparatus, &forces, &factors, a.seed)
             .map_err(failure("accuracy"))?
     };
     let opt = |v: Option<f64>, s: f64, p: usize| v.map_or("-".into(), |v| format!("{:.p$}", v * s));
