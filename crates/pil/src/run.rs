@@ -136,14 +136,16 @@ pub struct PilRun {
 
 /// Plant steps per controller sample (the apparatus's own check).
 fn every(apparatus: &Apparatus, sample_rate: f64) -> Result<u64> {
-    apparatus.steps_per_sample(sample_rate).map_err(|e| match e {
-        piezogrip_plant::Error::OutOfRange { allowed, .. } => Error::InvalidOption {
-            parameter: "sample_rate",
-            value: sample_rate,
-            expected: allowed,
-        },
-        other => Error::Sim(other.into()),
-    })
+    apparatus
+        .steps_per_sample(sample_rate)
+        .map_err(|e| match e {
+            piezogrip_plant::Error::OutOfRange { allowed, .. } => Error::InvalidOption {
+                parameter: "sample_rate",
+                value: sample_rate,
+                expected: allowed,
+            },
+            other => Error::Sim(other.into()),
+        })
 }
 
 /// The force controller's configuration for force-step and impact, as

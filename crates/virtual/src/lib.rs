@@ -673,14 +673,16 @@ impl Rig {
         seed: u64,
     ) -> Result<Self, Error> {
         apparatus.validate()?;
-        let every = apparatus.steps_per_sample(sample_rate).map_err(|e| match e {
-            piezogrip_plant::Error::OutOfRange { allowed, .. } => Error::InvalidOption {
-                parameter: "sample_rate",
-                value: sample_rate,
-                expected: allowed,
-            },
-            other => other.into(),
-        })?;
+        let every = apparatus
+            .steps_per_sample(sample_rate)
+            .map_err(|e| match e {
+                piezogrip_plant::Error::OutOfRange { allowed, .. } => Error::InvalidOption {
+                    parameter: "sample_rate",
+                    value: sample_rate,
+                    expected: allowed,
+                },
+                other => other.into(),
+            })?;
         if !(gap.is_finite() && gap > 0.0 && gap <= 0.1) {
             return Err(Error::InvalidOption {
                 parameter: "gap",
