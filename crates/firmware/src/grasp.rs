@@ -601,8 +601,11 @@ impl Grasp {
         let limit = self.controller.config().output.limit.0;
         let pushing_on = (control >= limit && error > 0.0) || (control <= -limit && error < 0.0);
         if !pushing_on {
+            // `max`/`min`, not `clamp`: `clamp` asserts its bounds, a panic branch on the update
+            // path (the bound is validated ≥ 0 at configuration).
             self.integral = (self.integral + self.integral_step * error)
-                .clamp(-self.integral_limit, self.integral_limit);
+                .max(-self.integral_limit)
+                .min(self.integral_limit);
         }
     }
 
