@@ -183,6 +183,24 @@ async fn run<T: Send + 'static>(
     }
 }
 
+/// A light job on the query: `job` gets the query's parameters (only `allowed` accepted, the
+/// served gripper's defaults behind them) and the server's limits, on [`Pool::Light`] under the
+/// request's deadline. The plumbing every analysis endpoint shares.
+async fn light<T: Send + 'static>(
+    state: &AppState,
+    what: &'static str,
+    query: Option<String>,
+    allowed: Vec<&'static str>,
+    job: impl FnOnce(&Params, &Limits) -> Result<T> + Send + 'static,
+) -> Result<T> {
+    let served = state.served();
+    let limits = state.limits();
+    run(state, Pool::Light, what, &state.deadline(), move |_| {
+        job(&params(&served, &query, &allowed)?, &limits)
+    })
+    .await
+}
+
 fn json_response(result: Result<Value>) -> Response {
     match result {
         Ok(v) => axum::Json(v).into_response(),

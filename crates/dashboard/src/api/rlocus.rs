@@ -1,8 +1,7 @@
 //! `GET /api/rlocus` and `/api/rlocus.svg`: the root locus against K at the current ℓ.
 
 use super::{
-    AppState, LOCUS_GAINS, Pool, draw, figure_name, json_response, pair, params, run, svg_response,
-    with_loop,
+    AppState, LOCUS_GAINS, draw, figure_name, json_response, light, pair, svg_response, with_loop,
 };
 use crate::budget::{self, Limits};
 use crate::error::{Error, Result};
@@ -54,17 +53,14 @@ fn locus_data(p: &Params, limits: &Limits) -> Result<LocusData> {
 }
 
 pub(super) async fn rlocus_json(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
-    let served = state.served();
-    let limits = state.limits();
     json_response(
-        run(
+        light(
             &state,
-            Pool::Light,
             "root locus",
-            &state.deadline(),
-            move |_| {
-                let p = params(&served, &q, &with_loop(&["gain_max"]))?;
-                let d = locus_data(&p, &limits)?;
+            q,
+            with_loop(&["gain_max"]),
+            |p, limits| {
+                let d = locus_data(p, limits)?;
                 let pairs = |v: &[C64]| v.iter().map(pair).collect::<Vec<_>>();
                 Ok(json!({
                     "loop": d.fl.kind.name(),
@@ -91,22 +87,19 @@ enum View {
 }
 
 pub(super) async fn rlocus_svg(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
-    let served = state.served();
-    let limits = state.limits();
     svg_response(
-        run(
+        light(
             &state,
-            Pool::Light,
             "root locus",
-            &state.deadline(),
-            move |_| {
-                let p = params(&served, &q, &with_loop(&["gain_max", "view"]))?;
+            q,
+            with_loop(&["gain_max", "view"]),
+            |p, limits| {
                 let view = p.choice(
                     "view",
                     View::Dominant,
                     &[("dominant", View::Dominant), ("all", View::All)],
                 )?;
-                let d = locus_data(&p, &limits)?;
+                let d = locus_data(p, limits)?;
                 let branches = d
                     .branches
                     .iter()

@@ -1,7 +1,7 @@
 //! `GET /api/step` and `/api/step.svg`: the closed loop's step response, its metrics and poles.
 
 use super::{
-    AppState, FIGURE, PLOT_POINTS, Pool, draw, figure_name, json_response, params, pole_json, run,
+    AppState, FIGURE, PLOT_POINTS, draw, figure_name, json_response, light, pole_json,
     svg_response, with_loop,
 };
 use crate::budget::{self, Limits};
@@ -85,16 +85,13 @@ fn samples(s: &StepAnalysis, n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
 const STEP_EXTRA: [&str; 2] = ["t_end", "points"];
 
 pub(super) async fn step_json(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
-    let served = state.served();
-    let limits = state.limits();
     json_response(
-        run(
+        light(
             &state,
-            Pool::Light,
             "step response",
-            &state.deadline(),
-            move |_| {
-                let p = params(&served, &q, &with_loop(&STEP_EXTRA))?;
+            q,
+            with_loop(&STEP_EXTRA),
+            |p, limits| {
                 let points = p.number("points", Some(1000.0), &POINTS)?;
                 if points.fract() != 0.0 {
                     return Err(Error::bad(
@@ -104,7 +101,7 @@ pub(super) async fn step_json(State(state): State<AppState>, RawQuery(q): RawQue
                         POINTS.expected,
                     ));
                 }
-                let s = step_analysis(&p, &limits, points as usize)?;
+                let s = step_analysis(p, limits, points as usize)?;
                 let (time, output) = samples(&s, points as usize)?;
                 let poles = damp(s.model.poles());
                 Ok(json!({
@@ -126,17 +123,14 @@ pub(super) async fn step_json(State(state): State<AppState>, RawQuery(q): RawQue
 }
 
 pub(super) async fn step_svg(State(state): State<AppState>, RawQuery(q): RawQuery) -> Response {
-    let served = state.served();
-    let limits = state.limits();
     svg_response(
-        run(
+        light(
             &state,
-            Pool::Light,
             "step response",
-            &state.deadline(),
-            move |_| {
-                let p = params(&served, &q, &with_loop(&["t_end"]))?;
-                let s = step_analysis(&p, &limits, PLOT_POINTS)?;
+            q,
+            with_loop(&["t_end"]),
+            |p, limits| {
+                let s = step_analysis(p, limits, PLOT_POINTS)?;
                 let (t, y) = samples(&s, PLOT_POINTS)?;
                 let figure = piezogrip_plot::presets::step(
                     &format!("Closed-loop step response ({})", figure_name(s.fl.kind)),
