@@ -151,6 +151,21 @@ pub struct Tail {
     pub growth: f64,
 }
 
+/// A trace's values: at least 3, all finite.
+fn check_values(y: &[f64]) -> Result<()> {
+    if y.len() < 3 {
+        return Err(Error::TooFewPoints {
+            what: "step metrics",
+            needed: 3,
+            got: y.len(),
+        });
+    }
+    if y.iter().any(|v| !v.is_finite()) {
+        return Err(Error::NonFinite("response sample"));
+    }
+    Ok(())
+}
+
 impl<'a> Sampled<'a> {
     /// A sampled trace (instants strictly increasing, values finite).
     pub fn new(time: &'a [f64], y: &'a [f64]) -> Result<Self> {
@@ -161,14 +176,8 @@ impl<'a> Sampled<'a> {
                 right: y.len(),
             });
         }
-        if time.len() < 3 {
-            return Err(Error::TooFewPoints {
-                what: "step metrics",
-                needed: 3,
-                got: time.len(),
-            });
-        }
-        if time.iter().chain(y).any(|v| !v.is_finite()) {
+        check_values(y)?;
+        if time.iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFinite("response sample"));
         }
         if time.windows(2).any(|w| w[1] <= w[0]) {
@@ -194,16 +203,7 @@ impl<'a> Sampled<'a> {
                 right: y.len(),
             });
         }
-        if y.len() < 3 {
-            return Err(Error::TooFewPoints {
-                what: "step metrics",
-                needed: 3,
-                got: y.len(),
-            });
-        }
-        if y.iter().any(|v| !v.is_finite()) {
-            return Err(Error::NonFinite("response sample"));
-        }
+        check_values(y)?;
         Ok(Self {
             time: Times::Uniform {
                 t0: 0.0,
@@ -225,16 +225,7 @@ impl<'a> Sampled<'a> {
                 expected: "> 0 s",
             });
         }
-        if y.len() < 3 {
-            return Err(Error::TooFewPoints {
-                what: "step metrics",
-                needed: 3,
-                got: y.len(),
-            });
-        }
-        if y.iter().any(|v| !v.is_finite()) {
-            return Err(Error::NonFinite("response sample"));
-        }
+        check_values(y)?;
         Ok(Self {
             time: Times::Uniform { t0, dt },
             y,
