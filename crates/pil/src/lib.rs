@@ -22,7 +22,9 @@ pub mod budget;
 mod error;
 mod qemu;
 mod run;
+mod serve;
 
 pub use error::{Error, Result};
 pub use qemu::{Link, Qemu, QemuOptions, default_image};
+pub use serve::QemuFirmware;
 pub use run::{Budget, PilOptions, PilRun, PilScenario, first_difference, run_pil, run_sil};

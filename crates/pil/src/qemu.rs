@@ -153,6 +153,43 @@ impl Qemu {
         }
     }
 
+    /// Sends `cmd` and returns its answer and, when `then_telemetry`, the telemetry frame the
+    /// device sends right after it (a `Sample` whose telemetry is due), within the timeout
+    /// each. A telemetry frame that arrived unasked before the answer is an error (the
+    /// caller's count of due telemetry is off).
+    pub fn exchange(&mut self, cmd: &Command, then_telemetry: bool) -> Result<(Reply, Option<Reply>)> {
+        if !self.link.telemetry.is_empty() {
+            return Err(Error::Unexpected {
+                got: format!("{} unasked telemetry frame(s)", self.link.telemetry.len()),
+                to: format!("{:?}", cmd.kind()),
+            });
+        }
+        let reply = self.request(cmd)?;
+        if !then_telemetry || !matches!(reply, Reply::Drive(_)) {
+            return Ok((reply, None));
+        }
+        let context = format!("(telemetry) to {:?}", cmd.kind());
+        match self.link.next_frame(&context) {
+            Ok(Reply::Telemetry(t)) => Ok((reply, Some(Reply::Telemetry(t)))),
+            Ok(Reply::Halted) => Err(Error::Halted(context)),
+            Ok(other) => Err(Error::Unexpected {
+                got: format!("{other:?}"),
+                to: format!("{:?} (expected its telemetry)", cmd.kind()),
+            }),
+            Err(e) => Err(self.diagnose(e, &context)),
+        }
+    }
+
+    /// The emulator's process id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// Whether the emulator is still running (`false`: it exited, e.g. killed).
+    pub fn is_running(&mut self) -> bool {
+        matches!(self.child.try_wait(), Ok(None))
+    }
+
     /// The link (telemetry frames received so far are in [`Link::take_telemetry`]).
     pub fn link(&mut self) -> &mut Link {
         &mut self.link
@@ -223,6 +260,15 @@ impl Link {
     /// The next non-telemetry frame, within the timeout. A frame the host cannot decode is an
     /// error naming why.
     pub fn receive(&mut self, context: &str) -> Result<Reply> {
+        self.frame(context, true)
+    }
+
+    /// The next frame, telemetry included, within the timeout.
+    pub fn next_frame(&mut self, context: &str) -> Result<Reply> {
+        self.frame(context, false)
+    }
+
+    fn frame(&mut self, context: &str, telemetry_aside: bool) -> Result<Reply> {
         let deadline = Instant::now() + self.timeout;
         loop {
             while self.pos < self.buf.len() {
@@ -230,7 +276,7 @@ impl Link {
                 self.pos += 1;
                 match self.decoder.push::<Reply>(b) {
                     None => {}
-                    Some(Ok(Reply::Telemetry(t))) => self.telemetry.push(t),
+                    Some(Ok(Reply::Telemetry(t))) if telemetry_aside => self.telemetry.push(t),
                     Some(Ok(r)) => return Ok(r),
                     Some(Err(e)) => return Err(Error::Device(e)),
                 }

@@ -148,7 +148,7 @@ pub fn simulate(apparatus: &Apparatus, force: f64, seed: u64) -> Result<Row, Err
     match rig.command(Command::Grasp {
         force: force as f32,
         approach_duty: 0.3,
-    }) {
+    })? {
         Reply::Ack(_) => {}
         other => {
             return Err(Error::Refused(format!("{other:?}")));

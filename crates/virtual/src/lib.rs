@@ -83,6 +83,10 @@ pub enum Error {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// The firmware behind the link failed (an emulator that exited, hung or answered off the
+    /// protocol); the device loop stops and every client is told [`Reply::Halted`].
+    #[error("the firmware stopped answering: {0}")]
+    Firmware(String),
     /// The simulated plant diverged (its state is no longer finite).
     #[error("the simulated plant diverged at t = {time} s: {state}")]
     Diverged {
@@ -293,8 +297,19 @@ fn is_loopback(a: &SocketAddr) -> bool {
 }
 
 impl Server {
-    /// Binds `listen` and starts serving.
+    /// Binds `listen` and starts serving, from the host-built firmware.
     pub fn start(listen: SocketAddr, o: ServerOptions) -> Result<Self, Error> {
+        Self::start_with(listen, o, Box::new(Device::new()))
+    }
+
+    /// [`Server::start`] with another firmware behind the link (a fresh, unconfigured one),
+    /// e.g. the Cortex-M4F image under QEMU (`piezogrip_pil::QemuFirmware`). The server owns it
+    /// from here on and drops it when it stops (for QEMU: the emulator is killed).
+    pub fn start_with(
+        listen: SocketAddr,
+        o: ServerOptions,
+        firmware: Box<dyn Firmware>,
+    ) -> Result<Self, Error> {
         if !o.allow_remote && !is_loopback(&listen) {
             return Err(Error::NotLoopback(listen));
         }
@@ -306,7 +321,7 @@ impl Server {
                 expected: "at least 1".into(),
             });
         }
-        let rig = Rig::new(&o.apparatus, o.sample_rate, o.gap, o.seed)?;
+        let rig = Rig::with_firmware(&o.apparatus, o.sample_rate, o.gap, o.seed, firmware)?;
         let listener = TcpListener::bind(listen).map_err(|source| Error::Io {
             context: "cannot listen",
             source,
@@ -358,7 +373,10 @@ impl Server {
                         eprintln!("virtual gripper: stopped: {e}");
                     }
                     *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e.to_string());
+                    d.halted(&rx, &stop);
                 }
+                // The firmware (for QEMU: the emulator process) goes with the loop.
+                drop(d);
             }));
         }
         Ok(Self {
@@ -431,7 +449,7 @@ impl Server {
         *self.plant.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    /// Why the device loop stopped, if it did (a diverged plant).
+    /// Why the device loop stopped, if it did (a diverged plant, a firmware that is gone).
     pub fn failure(&self) -> Option<String> {
         self.failure
             .lock()
@@ -638,6 +656,49 @@ struct DeviceLoop {
     o: ServerOptions,
 }
 
+/// The firmware behind the virtual gripper's link: what [`Rig`] hands its commands and samples
+/// to. Two implementations: the host-built [`Device`] (in-process, this crate's default) and the
+/// Cortex-M4F image under QEMU (`piezogrip_pil::QemuFirmware`, `piezogrip virtual --pil`), which
+/// runs the same `Device::handle` behind its UART.
+///
+/// An `Err` means the firmware is gone (an emulator that exited or hung): the [`Server`] stops
+/// its device loop, reports it ([`Server::failure`]) and tells every client [`Reply::Halted`].
+pub trait Firmware: Send {
+    /// Carries out one command that is not a `Sample`: its answer (and, for a device that
+    /// sends one, a second frame).
+    fn command(&mut self, cmd: Command) -> Result<(Reply, Option<Reply>), Error>;
+    /// One control sample: the drive (or the refusal), and telemetry when due.
+    fn sample(&mut self, s: Sample) -> Result<(Reply, Option<Reply>), Error>;
+    /// The device's status after the last command or sample. Reading it sends nothing (it is
+    /// no heartbeat for the device's watchdog) and costs nothing: the server reads it several
+    /// times a sample.
+    fn status(&self) -> DeviceStatus;
+    /// The link is gone: stop the motor and report `link_lost` ([`Device::lose_link`]), in
+    /// effect for the next sample.
+    fn lose_link(&mut self) -> Result<(), Error>;
+    /// What runs the firmware, for logs.
+    fn describe(&self) -> String;
+}
+
+impl Firmware for Device {
+    fn command(&mut self, cmd: Command) -> Result<(Reply, Option<Reply>), Error> {
+        Ok(Device::command(self, cmd, &mut NoMeter))
+    }
+    fn sample(&mut self, s: Sample) -> Result<(Reply, Option<Reply>), Error> {
+        Ok(Device::sample(self, s, &mut NoMeter))
+    }
+    fn status(&self) -> DeviceStatus {
+        Device::status(self)
+    }
+    fn lose_link(&mut self) -> Result<(), Error> {
+        Device::lose_link(self);
+        Ok(())
+    }
+    fn describe(&self) -> String {
+        "the host-built firmware (piezogrip-link's Device, in-process)".into()
+    }
+}
+
 /// The device and its simulated apparatus in lock step, with no transport: the heart of the
 /// [`Server`], and what [`accuracy::simulate`] runs alone (deterministic, in simulated time).
 ///
@@ -646,7 +707,7 @@ struct DeviceLoop {
 /// period's integrator steps (`piezogrip_sim::controller::firmware_drive`, as the SIL and PIL
 /// adapters do) and keeps the plant-side record of the present goal ([`PlantView`]).
 pub struct Rig {
-    device: Device,
+    device: Box<dyn Firmware>,
     plant: Plant,
     /// Plant steps per sample.
     every: u64,
@@ -672,6 +733,18 @@ impl Rig {
         gap: f64,
         seed: u64,
     ) -> Result<Self, Error> {
+        Self::with_firmware(apparatus, sample_rate, gap, seed, Box::new(Device::new()))
+    }
+
+    /// [`Rig::new`] with another firmware behind the link (a fresh, unconfigured one: the rig
+    /// configures it).
+    pub fn with_firmware(
+        apparatus: &Apparatus,
+        sample_rate: f64,
+        gap: f64,
+        seed: u64,
+        mut device: Box<dyn Firmware>,
+    ) -> Result<Self, Error> {
         apparatus.validate()?;
         let every = apparatus
             .steps_per_sample(sample_rate)
@@ -691,9 +764,8 @@ impl Rig {
             });
         }
         let plant = Plant::new(apparatus, Initial::Open { gap }, seed)?;
-        let mut device = Device::new();
         let setup = setup_for(apparatus, sample_rate);
-        match device.command(Command::Configure(setup), &mut NoMeter).0 {
+        match device.command(Command::Configure(setup))?.0 {
             Reply::Ack(_) => {}
             Reply::Error(e) => return Err(Error::Configure(e)),
             _ => {
@@ -703,7 +775,7 @@ impl Rig {
                 }));
             }
         }
-        device.command(Command::TelemetryRate { every: 1 }, &mut NoMeter);
+        device.command(Command::TelemetryRate { every: 1 })?;
         Ok(Self {
             device,
             plant,
@@ -720,13 +792,19 @@ impl Rig {
 
     /// Dispatches one command to the device (a `Sample` frame too: the caller's business).
     /// An accepted `Grasp` starts a new goal's plant record (first touch, peak force).
-    pub fn command(&mut self, cmd: Command) -> Reply {
-        let (reply, _) = self.device.command(cmd, &mut NoMeter);
+    /// An `Err` is a firmware that is gone ([`Firmware`]).
+    pub fn command(&mut self, cmd: Command) -> Result<Reply, Error> {
+        let (reply, _) = self.device.command(cmd)?;
         if matches!(cmd, Command::Grasp { .. }) && matches!(reply, Reply::Ack(_)) {
             self.contact_time = None;
             self.peak_force = 0.0;
         }
-        reply
+        Ok(reply)
+    }
+
+    /// What runs the firmware ([`Firmware::describe`]).
+    pub fn firmware(&self) -> String {
+        self.device.describe()
     }
 
     /// The device's status, with the plant's jaw-to-object gap.
@@ -758,7 +836,8 @@ impl Rig {
 
     /// One sample period: the device samples the plant's readings, the plant runs the
     /// period's steps under its command. Returns the sample's telemetry, if any; a plant
-    /// whose state is no longer finite is [`Error::Diverged`].
+    /// whose state is no longer finite is [`Error::Diverged`], a firmware that is gone
+    /// [`Error::Firmware`].
     pub fn sample(&mut self) -> Result<Option<Reply>, Error> {
         let r = *self.plant.last_readings();
         let now_us = (r.time * 1e6).round() as u64;
@@ -767,7 +846,7 @@ impl Rig {
             pvdf: Some(r.rate_signal as f32),
             now_us,
         };
-        let (reply, telemetry) = self.device.sample(s, &mut NoMeter);
+        let (reply, telemetry) = self.device.sample(s)?;
         let mut command_duty = 0.0;
         let control = match reply {
             Reply::Drive(d) => {
@@ -847,14 +926,15 @@ impl DeviceLoop {
         self.rig.status()
     }
 
-    fn lose_link(&mut self, why: &str) {
-        self.rig.device.lose_link();
+    fn lose_link(&mut self, why: &str) -> Result<(), Error> {
+        self.rig.device.lose_link()?;
         bump(&self.stats.link_losses);
         if self.o.log {
             eprintln!("virtual gripper: {why}: motor stopped (link lost)");
         }
         self.owner = None;
         self.pending = false;
+        Ok(())
     }
 
     /// Whether the owner's goal is active, or the object it grasped is held.
@@ -863,7 +943,7 @@ impl DeviceLoop {
         self.pending || active(phase) || (self.owner.is_some() && phase == Some(GraspPhase::Hold))
     }
 
-    fn on_event(&mut self, ev: Event) {
+    fn on_event(&mut self, ev: Event) -> Result<(), Error> {
         match ev {
             Event::Connected(id, queue, queued) => {
                 self.clients.insert(
@@ -881,7 +961,7 @@ impl DeviceLoop {
                 if self.owner == Some(id)
                     && (self.pending || active(self.rig.device.status().phase))
                 {
-                    self.lose_link(&format!("client {id} disconnected mid-goal"));
+                    self.lose_link(&format!("client {id} disconnected mid-goal"))?;
                 }
                 if self.owner == Some(id) {
                     self.owner = None;
@@ -891,19 +971,20 @@ impl DeviceLoop {
                 if let Some(c) = self.clients.get_mut(&id) {
                     c.heard = Instant::now();
                 }
-                let reply = self.dispatch(id, frame);
+                let reply = self.dispatch(id, frame)?;
                 if matches!(reply, Reply::Error(LinkError::Refused { .. })) {
                     bump(&self.stats.refused);
                 }
                 self.send(id, &reply);
             }
         }
+        Ok(())
     }
 
-    fn dispatch(&mut self, id: ClientId, frame: Result<Command, LinkError>) -> Reply {
+    fn dispatch(&mut self, id: ClientId, frame: Result<Command, LinkError>) -> Result<Reply, Error> {
         let cmd = match frame {
             Ok(c) => c,
-            Err(e) => return Reply::Error(e),
+            Err(e) => return Ok(Reply::Error(e)),
         };
         let busy = |kind| {
             Reply::Error(LinkError::Refused {
@@ -917,19 +998,19 @@ impl DeviceLoop {
                     c.telemetry_every = every;
                 }
                 // Still a heartbeat for the device's own watchdog.
-                self.rig.device.command(Command::Status, &mut NoMeter);
-                Reply::Ack(CommandKind::TelemetryRate)
+                self.rig.device.command(Command::Status)?;
+                Ok(Reply::Ack(CommandKind::TelemetryRate))
             }
-            Command::Sample(_) => busy(CommandKind::Sample),
+            Command::Sample(_) => Ok(busy(CommandKind::Sample)),
             Command::Status => {
-                self.rig.device.command(Command::Status, &mut NoMeter);
-                Reply::Status(self.status())
+                self.rig.device.command(Command::Status)?;
+                Ok(Reply::Status(self.status()))
             }
             Command::Grasp { .. } | Command::Release | Command::Stop => {
                 if self.claimed() && self.owner.is_some_and(|o| o != id) {
-                    return busy(cmd.kind());
+                    return Ok(busy(cmd.kind()));
                 }
-                let reply = self.rig.command(cmd);
+                let reply = self.rig.command(cmd)?;
                 if matches!(reply, Reply::Ack(_)) {
                     if matches!(cmd, Command::Stop) {
                         self.owner = None;
@@ -939,21 +1020,41 @@ impl DeviceLoop {
                         self.pending = true;
                     }
                 }
-                reply
+                Ok(reply)
             }
             Command::Configure(s) => {
                 if self.claimed() && self.owner.is_some_and(|o| o != id) {
-                    return busy(CommandKind::Configure);
+                    return Ok(busy(CommandKind::Configure));
                 }
-                let (reply, _) = self.rig.device.command(Command::Configure(s), &mut NoMeter);
-                self.rig
-                    .device
-                    .command(Command::TelemetryRate { every: 1 }, &mut NoMeter);
+                let (reply, _) = self.rig.device.command(Command::Configure(s))?;
+                self.rig.device.command(Command::TelemetryRate { every: 1 })?;
                 self.owner = None;
                 self.pending = false;
-                reply
+                Ok(reply)
             }
-            other => self.rig.device.command(other, &mut NoMeter).0,
+            other => Ok(self.rig.device.command(other)?.0),
+        }
+    }
+
+    /// After a failure: every client, connected or connecting, is sent [`Reply::Halted`] (the
+    /// firmware has stopped; the motor is off) and its connection closed, until the server stops.
+    fn halted(&mut self, rx: &Receiver<Event>, stop: &AtomicBool) {
+        let tell = |queue: &Sender<Vec<u8>>| {
+            let mut buf = [0u8; MAX_ENCODED];
+            if let Ok(n) = encode(&Reply::Halted, &mut buf) {
+                let _ = queue.send(buf[..n].to_vec());
+            }
+        };
+        // Dropping a client's queue ends its writer, which closes the connection.
+        for (_, c) in std::mem::take(&mut self.clients) {
+            tell(&c.queue);
+        }
+        while !stop.load(Ordering::SeqCst) {
+            match rx.recv_timeout(Duration::from_millis(20)) {
+                Ok(Event::Connected(_, queue, _)) => tell(&queue),
+                Ok(Event::Frame(..) | Event::Gone(_)) | Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => return,
+            }
         }
     }
 
@@ -970,7 +1071,7 @@ impl DeviceLoop {
                 if deadline > now {
                     match rx.recv_timeout(deadline - now) {
                         Ok(ev) => {
-                            self.on_event(ev);
+                            self.on_event(ev)?;
                             continue;
                         }
                         Err(RecvTimeoutError::Timeout) => {}
@@ -987,7 +1088,7 @@ impl DeviceLoop {
                 deadline = Instant::now();
             }
             while let Ok(ev) = rx.try_recv() {
-                self.on_event(ev);
+                self.on_event(ev)?;
             }
             if let Some(o) = self.owner
                 && (self.pending || active(self.rig.device.status().phase))
@@ -999,7 +1100,7 @@ impl DeviceLoop {
                 self.lose_link(&format!(
                     "client {o} silent for more than {:?} mid-goal",
                     self.o.client_timeout
-                ));
+                ))?;
             }
             self.sample()?;
         }
