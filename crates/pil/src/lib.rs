@@ -26,5 +26,5 @@ mod serve;
 
 pub use error::{Error, Result};
 pub use qemu::{Link, Qemu, QemuOptions, default_image};
-pub use serve::QemuFirmware;
 pub use run::{Budget, PilOptions, PilRun, PilScenario, first_difference, run_pil, run_sil};
+pub use serve::QemuFirmware;

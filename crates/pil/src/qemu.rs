@@ -141,8 +141,17 @@ impl Qemu {
         }
     }
 
-    /// A link failure is reported as a crash when QEMU has exited.
+    /// A link failure is reported as a crash when QEMU has exited (waiting up to 200 ms for
+    /// the exit to show after a socket error: a killed emulator's socket closes first).
     fn diagnose(&mut self, e: Error, context: &str) -> Error {
+        if matches!(e, Error::Io { .. }) {
+            let start = Instant::now();
+            while matches!(self.child.try_wait(), Ok(None))
+                && start.elapsed() < Duration::from_millis(200)
+            {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        }
         match self.child.try_wait() {
             Ok(Some(status)) => Error::Crashed {
                 status: status.to_string(),
@@ -157,7 +166,11 @@ impl Qemu {
     /// device sends right after it (a `Sample` whose telemetry is due), within the timeout
     /// each. A telemetry frame that arrived unasked before the answer is an error (the
     /// caller's count of due telemetry is off).
-    pub fn exchange(&mut self, cmd: &Command, then_telemetry: bool) -> Result<(Reply, Option<Reply>)> {
+    pub fn exchange(
+        &mut self,
+        cmd: &Command,
+        then_telemetry: bool,
+    ) -> Result<(Reply, Option<Reply>)> {
         if !self.link.telemetry.is_empty() {
             return Err(Error::Unexpected {
                 got: format!("{} unasked telemetry frame(s)", self.link.telemetry.len()),

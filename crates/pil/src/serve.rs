@@ -141,8 +141,7 @@ impl QemuFirmware {
 
     fn sample_inner(&mut self, s: Sample) -> Result<(Reply, Option<Reply>)> {
         let next = self.samples.wrapping_add(1);
-        let due =
-            self.telemetry_every > 0 && next.is_multiple_of(u32::from(self.telemetry_every));
+        let due = self.telemetry_every > 0 && next.is_multiple_of(u32::from(self.telemetry_every));
         let (reply, telemetry) = self.qemu.exchange(&Command::Sample(s), due)?;
         self.status.now_us = s.now_us;
         if let Reply::Drive(d) = &reply {
@@ -168,7 +167,10 @@ impl QemuFirmware {
 }
 
 impl Firmware for QemuFirmware {
-    fn command(&mut self, cmd: Command) -> std::result::Result<(Reply, Option<Reply>), ServerError> {
+    fn command(
+        &mut self,
+        cmd: Command,
+    ) -> std::result::Result<(Reply, Option<Reply>), ServerError> {
         if let Command::Sample(s) = cmd {
             return self.sample(s);
         }

@@ -24,8 +24,9 @@
 //! another client's `Grasp`, `Release`, `Stop` or `Configure` is refused as [`Refusal::Busy`]. `TelemetryRate` is per client (the server answers it). `Sample` frames are
 //! refused as `Busy` (the server samples its own plant).
 //!
-//! **Faults.** A client that disconnects while it owns the active goal, or sends nothing for
-//! longer than [`ServerOptions::client_timeout`] meanwhile, loses the link: the device stops the
+//! **Faults.** A client that disconnects while it owns the goal in progress (from its
+//! acceptance to its result; a held object's re-regulation as it relaxes is not one), or sends
+//! nothing for longer than [`ServerOptions::client_timeout`] meanwhile, loses the link: the device stops the
 //! motor ([`Device::lose_link`], fault `External`, `link_lost` set until `ResetFault`) at the next
 //! sample. Garbage on a socket is answered frame by frame with `Reply::Error` and counted in
 //! [`Stats::bad_frames`]; nothing else changes. Every such event is counted and, with
@@ -363,6 +364,7 @@ impl Server {
                     clients: BTreeMap::new(),
                     owner: None,
                     pending: false,
+                    in_goal: false,
                     last_status: None,
                     stats,
                     view,
@@ -650,6 +652,11 @@ struct DeviceLoop {
     owner: Option<ClientId>,
     /// The owner's goal was accepted but no sample has run since.
     pending: bool,
+    /// The owner's goal (a grasp or release it started) has not had its result yet: the
+    /// sequencer has not left its active phases since it was accepted. The silence and
+    /// disconnection rules apply while this holds; a held object's re-regulation (Hold →
+    /// ForceControl → Hold as the object relaxes) is the device's own, not a goal in progress.
+    in_goal: bool,
     last_status: Option<DeviceStatus>,
     stats: Arc<Stats>,
     view: Arc<Mutex<PlantView>>,
@@ -802,6 +809,11 @@ impl Rig {
         Ok(reply)
     }
 
+    /// The link is gone ([`Firmware::lose_link`]): the motor stops from the next sample on.
+    pub fn lose_link(&mut self) -> Result<(), Error> {
+        self.device.lose_link()
+    }
+
     /// What runs the firmware ([`Firmware::describe`]).
     pub fn firmware(&self) -> String {
         self.device.describe()
@@ -927,13 +939,14 @@ impl DeviceLoop {
     }
 
     fn lose_link(&mut self, why: &str) -> Result<(), Error> {
-        self.rig.device.lose_link()?;
+        self.rig.lose_link()?;
         bump(&self.stats.link_losses);
         if self.o.log {
             eprintln!("virtual gripper: {why}: motor stopped (link lost)");
         }
         self.owner = None;
         self.pending = false;
+        self.in_goal = false;
         Ok(())
     }
 
@@ -958,9 +971,7 @@ impl DeviceLoop {
             }
             Event::Gone(id) => {
                 self.clients.remove(&id);
-                if self.owner == Some(id)
-                    && (self.pending || active(self.rig.device.status().phase))
-                {
+                if self.owner == Some(id) && self.in_goal {
                     self.lose_link(&format!("client {id} disconnected mid-goal"))?;
                 }
                 if self.owner == Some(id) {
@@ -981,7 +992,11 @@ impl DeviceLoop {
         Ok(())
     }
 
-    fn dispatch(&mut self, id: ClientId, frame: Result<Command, LinkError>) -> Result<Reply, Error> {
+    fn dispatch(
+        &mut self,
+        id: ClientId,
+        frame: Result<Command, LinkError>,
+    ) -> Result<Reply, Error> {
         let cmd = match frame {
             Ok(c) => c,
             Err(e) => return Ok(Reply::Error(e)),
@@ -1015,9 +1030,11 @@ impl DeviceLoop {
                     if matches!(cmd, Command::Stop) {
                         self.owner = None;
                         self.pending = false;
+                        self.in_goal = false;
                     } else {
                         self.owner = Some(id);
                         self.pending = true;
+                        self.in_goal = true;
                     }
                 }
                 Ok(reply)
@@ -1027,9 +1044,12 @@ impl DeviceLoop {
                     return Ok(busy(CommandKind::Configure));
                 }
                 let (reply, _) = self.rig.device.command(Command::Configure(s))?;
-                self.rig.device.command(Command::TelemetryRate { every: 1 })?;
+                self.rig
+                    .device
+                    .command(Command::TelemetryRate { every: 1 })?;
                 self.owner = None;
                 self.pending = false;
+                self.in_goal = false;
                 Ok(reply)
             }
             other => Ok(self.rig.device.command(other)?.0),
@@ -1091,7 +1111,7 @@ impl DeviceLoop {
                 self.on_event(ev)?;
             }
             if let Some(o) = self.owner
-                && (self.pending || active(self.rig.device.status().phase))
+                && self.in_goal
                 && self
                     .clients
                     .get(&o)
@@ -1132,8 +1152,13 @@ impl DeviceLoop {
         }
         if self.pending {
             self.pending = false;
-        } else if self.owner.is_some() && !active(st.phase) && st.phase != Some(GraspPhase::Hold) {
-            self.owner = None;
+        } else {
+            if !active(st.phase) {
+                self.in_goal = false;
+            }
+            if self.owner.is_some() && !active(st.phase) && st.phase != Some(GraspPhase::Hold) {
+                self.owner = None;
+            }
         }
         *self.view.lock().unwrap_or_else(|p| p.into_inner()) = self.rig.view();
         Ok(())
