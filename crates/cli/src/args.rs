@@ -69,8 +69,9 @@ pub enum Command {
     /// Processor in the loop: the firmware image on QEMU's Cortex-M4F (mps2-an386) in lock step
     /// with the simulated apparatus (build the image with `bash .ci/cross.sh`).
     Pil(PilArgs),
-    /// A virtual gripper: the device link served over TCP by the host-built firmware driving the
-    /// simulated apparatus (Ctrl-C to stop).
+    /// A virtual gripper: the device link served over TCP by the host-built firmware (or, with
+    /// --pil, the firmware image on QEMU's Cortex-M4F) driving the simulated apparatus (Ctrl-C
+    /// to stop).
     Virtual(VirtualArgs),
     /// Command a gripper over its device link (TCP or serial): grasp, release, status, monitor,
     /// a JSON-lines GripperCommand interface, and the force-accuracy table.
@@ -1197,6 +1198,26 @@ pub struct VirtualArgs {
     /// Stop after this many seconds (default: run until interrupted).
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub duration: Option<f64>,
+    /// Processor in the loop: the device behind the link is the firmware image on QEMU's
+    /// Cortex-M4F (mps2-an386), every command and sample through its UART (build the image
+    /// with `bash .ci/cross.sh`).
+    #[arg(long)]
+    pub pil: bool,
+    /// With --pil: the firmware image (ELF); default the one `bash .ci/cross.sh` builds.
+    #[arg(long, value_name = "FILE", requires = "pil")]
+    pub image: Option<PathBuf>,
+    /// With --pil: the emulator.
+    #[arg(long, value_name = "PROGRAM", default_value = "qemu-system-arm")]
+    pub qemu: PathBuf,
+    /// With --pil: longest wait for any answer from the emulated firmware (boot included), s;
+    /// an emulator silent this long is reported as hung.
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 5.0,
+        allow_hyphen_values = true
+    )]
+    pub pil_timeout: f64,
 }
 
 /// `device`.

@@ -26,7 +26,12 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    if !matches!(cli.command, args::Command::Dashboard(_)) {
+    // The dashboard and the virtual gripper shut down on Ctrl-C themselves (the latter so that
+    // its emulator, with --pil, is killed).
+    if !matches!(
+        cli.command,
+        args::Command::Dashboard(_) | args::Command::Virtual(_)
+    ) {
         output::install_signal_cleanup();
     }
     match cmd::run(cli) {

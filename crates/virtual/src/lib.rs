@@ -300,7 +300,7 @@ fn is_loopback(a: &SocketAddr) -> bool {
 impl Server {
     /// Binds `listen` and starts serving, from the host-built firmware.
     pub fn start(listen: SocketAddr, o: ServerOptions) -> Result<Self, Error> {
-        Self::start_with(listen, o, Box::new(Device::new()))
+        Self::start_with(listen, o, host_firmware())
     }
 
     /// [`Server::start`] with another firmware behind the link (a fresh, unconfigured one),
@@ -685,6 +685,11 @@ pub trait Firmware: Send {
     fn lose_link(&mut self) -> Result<(), Error>;
     /// What runs the firmware, for logs.
     fn describe(&self) -> String;
+}
+
+/// The host-built firmware, fresh: what [`Server::start`] serves from.
+pub fn host_firmware() -> Box<dyn Firmware> {
+    Box::new(Device::new())
 }
 
 impl Firmware for Device {

@@ -1,13 +1,60 @@
 //! `piezogrip virtual`: serve the device link over TCP from the host-built firmware driving the
-//! simulated apparatus (`piezogrip-virtual`).
+//! simulated apparatus (`piezogrip-virtual`), or with `--pil` from the firmware image under QEMU
+//! (`piezogrip_pil::QemuFirmware`).
+//!
+//! Ctrl-C (SIGINT, SIGTERM, SIGHUP) shuts the server down, which kills the emulator, and exits
+//! with 130. A failure of the device loop (an emulator that exited or hung, a diverged plant) is
+//! reported at once; the server keeps telling connecting clients that the firmware halted until
+//! the duration ends or the process is interrupted, and the command then fails (exit 1).
 
 use crate::args::{VirtualArgs, finite};
-use crate::cmd::simulate::load_apparatus;
 use crate::error::{CliError, Result, usage_msg};
 use crate::output::note;
-use piezogrip_virtual::{Pace, Server, ServerOptions};
+use piezogrip_pil::{QemuFirmware, QemuOptions, default_image};
+use piezogrip_virtual::{Firmware, Pace, Server, ServerOptions};
 use std::net::SocketAddr;
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+
+/// The firmware image at `path` booted on QEMU: a missing image or emulator, or a file that is
+/// not an ELF, is a usage error naming what to build or install.
+fn boot(a: &VirtualArgs) -> Result<QemuFirmware> {
+    let timeout = finite("--pil-timeout", a.pil_timeout)?;
+    if !(timeout > 0.0 && timeout <= 3600.0) {
+        return Err(usage_msg(format!(
+            "--pil-timeout {timeout}: expected a time in (0, 3600] s"
+        )));
+    }
+    let image = a.image.clone().unwrap_or_else(default_image);
+    if image.is_file() && !is_elf(&image) {
+        return Err(usage_msg(format!(
+            "--image {}: not an ELF file (expected the firmware image `bash .ci/cross.sh` builds, {})",
+            image.display(),
+            default_image().display()
+        )));
+    }
+    QemuFirmware::boot(&QemuOptions {
+        image,
+        qemu: a.qemu.clone(),
+        icount: false,
+        timeout: Duration::from_secs_f64(timeout),
+    })
+    .map_err(|e| match e {
+        piezogrip_pil::Error::MissingImage(_) | piezogrip_pil::Error::MissingTool { .. } => {
+            CliError::Usage(anyhow::Error::new(e))
+        }
+        other => CliError::Failure(anyhow::Error::new(other).context("booting the firmware image")),
+    })
+}
+
+fn is_elf(p: &Path) -> bool {
+    use std::io::Read;
+    let mut magic = [0u8; 4];
+    std::fs::File::open(p).is_ok_and(|mut f| f.read_exact(&mut magic).is_ok())
+        && magic == *b"\x7fELF"
+}
 
 pub fn run(a: VirtualArgs) -> Result<()> {
     let listen: SocketAddr = a.listen.parse().map_err(|_| {
@@ -42,8 +89,21 @@ pub fn run(a: VirtualArgs) -> Result<()> {
         }
         None => None,
     };
-    let apparatus = load_apparatus(a.apparatus.path.as_deref())?;
-    let server = Server::start(
+    let apparatus = a.apparatus.load()?;
+    // Installed before QEMU starts, so that an interrupt from here on shuts it down.
+    let interrupted = Arc::new(AtomicBool::new(false));
+    {
+        let i = interrupted.clone();
+        // Failing to install (a handler already set) only loses the graceful stop.
+        let _ = ctrlc::set_handler(move || i.store(true, Ordering::SeqCst));
+    }
+    let firmware: Box<dyn Firmware> = if a.pil {
+        Box::new(boot(&a)?)
+    } else {
+        piezogrip_virtual::host_firmware()
+    };
+    let what = firmware.describe();
+    let server = Server::start_with(
         listen,
         ServerOptions {
             apparatus,
@@ -55,6 +115,7 @@ pub fn run(a: VirtualArgs) -> Result<()> {
             log: true,
             ..ServerOptions::default()
         },
+        firmware,
     )
     .map_err(|e| match e {
         piezogrip_virtual::Error::InvalidOption { .. } | piezogrip_virtual::Error::Plant(_) => {
@@ -63,18 +124,24 @@ pub fn run(a: VirtualArgs) -> Result<()> {
         other => CliError::Failure(anyhow::Error::new(other).context("virtual gripper")),
     })?;
     note(format_args!(
-        "virtual gripper listening on {} (pace {}); connect with `piezogrip device --connect tcp:{} status`",
+        "virtual gripper listening on {} (pace {}, {what}); connect with `piezogrip device --connect tcp:{} status`",
         server.local_addr(),
         a.pace,
         server.local_addr()
     ));
     let start = Instant::now();
+    let mut failure = None;
     loop {
-        std::thread::sleep(Duration::from_millis(100));
-        if let Some(f) = server.failure() {
-            return Err(CliError::Failure(anyhow::anyhow!("virtual gripper: {f}")));
+        std::thread::sleep(Duration::from_millis(20));
+        if failure.is_none()
+            && let Some(f) = server.failure()
+        {
+            note(format_args!(
+                "virtual gripper: the device stopped: {f}; clients are told the firmware halted (Ctrl-C to stop)"
+            ));
+            failure = Some(f);
         }
-        if duration.is_some_and(|d| start.elapsed() >= d) {
+        if interrupted.load(Ordering::SeqCst) || duration.is_some_and(|d| start.elapsed() >= d) {
             break;
         }
     }
@@ -91,5 +158,11 @@ pub fn run(a: VirtualArgs) -> Result<()> {
         s.dropped
     ));
     server.shutdown();
+    if let Some(f) = failure {
+        return Err(CliError::Failure(anyhow::anyhow!("virtual gripper: {f}")));
+    }
+    if interrupted.load(Ordering::SeqCst) {
+        std::process::exit(130);
+    }
     Ok(())
 }
