@@ -13,6 +13,9 @@
 //! block of `piezogrip_sim::sil`) calls the firmware in-process. [`run_sil`] is that host run, for
 //! comparison bit for bit ([`first_difference`]).
 //!
+//! [`QemuFirmware`] is the image as the virtual gripper's device (`piezogrip_virtual::Firmware`,
+//! `piezogrip virtual --pil`): every client command and every plant sample through the UART.
+//!
 //! With `icount` the emulated core advances its clock by 1 ns per instruction; the image's SysTick
 //! (25 MHz) brackets each `update`, so [`Budget::instructions_per_update`] is 40 × the ticks per
 //! update. [`budget`] holds the size and disassembly checks on the ELF.

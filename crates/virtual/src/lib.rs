@@ -2,11 +2,12 @@
 //! simulated apparatus, so that a robot program can be developed with no hardware.
 //!
 //! Read this first. [`Server::start`] binds a listener (loopback only unless
-//! [`ServerOptions::allow_remote`]) and runs one **device thread** that owns a
-//! [`piezogrip_link::Device`] — the same dispatcher the Cortex-M4F image runs, configured in
-//! grasp mode with the apparatus's gauge — and a [`piezogrip_plant::Plant`], in lock step: every
-//! sample period it hands the plant's readings to [`Device::sample`] (as the board's sample timer
-//! would), applies the firmware's duty and direction to the plant for the period's integrator
+//! [`ServerOptions::allow_remote`]) and runs one **device thread** that owns a [`Firmware`] —
+//! by default [`piezogrip_link::Device`], the same dispatcher the Cortex-M4F image runs,
+//! in-process; [`Server::start_with`] takes another, such as the image itself under QEMU
+//! (`piezogrip_pil::QemuFirmware`) — configured in grasp mode with the apparatus's gauge, and a
+//! [`piezogrip_plant::Plant`], in lock step: every sample period it hands the plant's readings to
+//! [`Firmware::sample`] (as the board's sample timer would), applies the firmware's duty and direction to the plant for the period's integrator
 //! steps (`piezogrip_sim::controller::firmware_drive`, as the SIL and PIL adapters do), and sends
 //! each client the telemetry it asked for and, whenever the phase, the goal flags, the fault or
 //! `link_lost` change, a [`Reply::Status`] carrying the plant's jaw-to-object gap. Clients' frames
@@ -27,8 +28,10 @@
 //! **Faults.** A client that disconnects while it owns the goal in progress (from its
 //! acceptance to its result; a held object's re-regulation as it relaxes is not one), or sends
 //! nothing for longer than [`ServerOptions::client_timeout`] meanwhile, loses the link: the device stops the
-//! motor ([`Device::lose_link`], fault `External`, `link_lost` set until `ResetFault`) at the next
-//! sample. Garbage on a socket is answered frame by frame with `Reply::Error` and counted in
+//! motor ([`Firmware::lose_link`], fault `External`, `link_lost` set until `ResetFault`) at the next
+//! sample. A firmware that fails ([`Error::Firmware`]) stops the device loop: it is reported by
+//! [`Server::failure`] and every client is sent [`Reply::Halted`] and closed, until the server
+//! stops. Garbage on a socket is answered frame by frame with `Reply::Error` and counted in
 //! [`Stats::bad_frames`]; nothing else changes. Every such event is counted and, with
 //! [`ServerOptions::log`], written to stderr as one line.
 #![forbid(unsafe_code)]
