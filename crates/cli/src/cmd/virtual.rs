@@ -3,7 +3,8 @@
 //! (`piezogrip_pil::QemuFirmware`).
 //!
 //! Ctrl-C (SIGINT, SIGTERM, SIGHUP) shuts the server down, which kills the emulator, and exits
-//! with 130. A failure of the device loop (an emulator that exited or hung, a diverged plant) is
+//! with 130. (A SIGKILL cannot be handled: the emulator is then left running; QEMU 7.2 has no
+//! `-run-with exit-with-parent`.) A failure of the device loop (an emulator that exited or hung, a diverged plant) is
 //! reported at once; the server keeps telling connecting clients that the firmware halted until
 //! the duration ends or the process is interrupted, and the command then fails (exit 1).
 
@@ -158,11 +159,13 @@ pub fn run(a: VirtualArgs) -> Result<()> {
         s.dropped
     ));
     server.shutdown();
-    if let Some(f) = failure {
-        return Err(CliError::Failure(anyhow::anyhow!("virtual gripper: {f}")));
-    }
+    // Interrupted first: Ctrl-C on a terminal reaches QEMU too (one process group), whose exit
+    // the server may have seen as a failure a moment before.
     if interrupted.load(Ordering::SeqCst) {
         std::process::exit(130);
+    }
+    if let Some(f) = failure {
+        return Err(CliError::Failure(anyhow::anyhow!("virtual gripper: {f}")));
     }
     Ok(())
 }
