@@ -560,6 +560,11 @@ fn kind_name(k: CommandKind) -> &'static str {
         CommandKind::Watchdog => "Watchdog",
         CommandKind::Status => "Status",
         CommandKind::Stop => "Stop",
+        CommandKind::ConfigureSlip => "ConfigureSlip",
+        CommandKind::Lift => "Lift",
+        CommandKind::Place => "Place",
+        CommandKind::Burst => "Burst",
+        CommandKind::SlipBudget => "SlipBudget",
     }
 }
 

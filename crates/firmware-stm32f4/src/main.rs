@@ -182,6 +182,8 @@ impl Board {
     fn command(&mut self, frame: Result<Command, LinkError>) -> (Reply, Option<Reply>) {
         match frame {
             Ok(Command::Sample(_)) => (refused(CommandKind::Sample, Refusal::WrongMode), None),
+            // The board samples its own ADC: a host's film burst has no place here either.
+            Ok(Command::Burst(_)) => (refused(CommandKind::Burst, Refusal::WrongMode), None),
             Ok(Command::Configure(setup)) => {
                 let Some(us) = period_us(setup.sample_period) else {
                     return (refused(CommandKind::Configure, Refusal::Invalid(0)), None);

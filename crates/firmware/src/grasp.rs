@@ -625,6 +625,11 @@ impl Grasp {
         self.status
     }
 
+    /// The reflex's configuration.
+    pub fn reflex(&self) -> &ReflexConfig {
+        &self.reflex
+    }
+
     /// The present state.
     pub fn state(&self) -> GraspState {
         self.status.state

@@ -147,5 +147,7 @@ pub use error::Error;
 pub use grasp::{Grasp, GraspConfig, GraspState, GraspStatus, Timeout};
 pub use law::{Law, ParseLawError, RateSource, SetpointRamp};
 pub use output::{DeadZone, Direction, Dispatcher, MotorCommand, OutputConfig};
-pub use slip::{ReflexConfig, SlipDetector, SlipDetectorConfig, SlipSample};
+pub use slip::{
+    ReflexConfig, SlipDetector, SlipDetectorConfig, SlipGrasp, SlipGraspDetector, SlipSample,
+};
 pub use supervisor::{Fault, FaultSet, MAX_FORCE, Supervisor, SupervisorConfig};

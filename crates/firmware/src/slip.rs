@@ -31,6 +31,8 @@ use num_traits::Float;
 use piezogrip_units::{Hertz, Newtons, Seconds};
 
 use crate::error::{Error, at_least, at_most, non_negative, positive};
+use crate::grasp::{Grasp, GraspState};
+use crate::{Output, SensorReadings};
 
 /// The detector's parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -276,6 +278,116 @@ impl SlipDetector {
             x = x * (2.0 - b * x);
         }
         x
+    }
+}
+
+/// The grasp sequencer with its slip detector beside it: the per-sample glue that the simulator's
+/// slip runner (`piezogrip_sim::slip`) and the device link (`piezogrip_link::Device`) both call,
+/// so that the two run the detector the same way.
+///
+/// The detector runs at its own rate ([`SlipGraspDetector::detect`], 10 kHz by default), the
+/// sequencer at the controller's ([`SlipGrasp::update`]). Between two sequencer updates the
+/// detector sees the sequencer as the last update left it: the force setpoint's target (a change
+/// starts a quiet period) and whether the sequencer holds the object (ForceControl, Hold, Lift or
+/// Place: the detector is armed, if detection is on). Those two are taken after every update
+/// ([`SlipGrasp::refresh`]), not read live, so that a host command arriving between the film's
+/// samples and the next update (as on the link, where a burst of film samples comes with the
+/// control sample) does not act on samples taken before it. A detection is latched and passed to
+/// the next update ([`Grasp::update_with_slip`]), which applies the reflex in Lift.
+#[derive(Clone, Copy, Debug)]
+pub struct SlipGrasp {
+    /// The sequencer.
+    pub grasp: Grasp,
+    /// The detector with its latched verdict and its view of the sequencer.
+    pub detector: SlipGraspDetector,
+}
+
+/// The detector half of [`SlipGrasp`]: what a detector sample needs, apart from the sequencer.
+#[derive(Clone, Copy, Debug)]
+pub struct SlipGraspDetector {
+    detector: SlipDetector,
+    detection: bool,
+    pending: bool,
+    setpoint: f32,
+    holding: bool,
+}
+
+impl SlipGraspDetector {
+    /// One detector sample of the film's signal `film` (V); `blank`: it follows a bridge edge.
+    /// A slip onset is latched for the next update.
+    #[inline]
+    pub fn detect(&mut self, film: f32, blank: bool) -> SlipSample {
+        let s = self
+            .detector
+            .update(film, blank, self.setpoint, self.holding && self.detection);
+        if s.onset {
+            self.pending = true;
+        }
+        s
+    }
+
+    /// The latched verdict, cleared (what the next update gets).
+    #[inline]
+    pub fn take_slip(&mut self) -> bool {
+        core::mem::replace(&mut self.pending, false)
+    }
+
+    /// The setpoint target the detector watches, N (as of the last update).
+    pub fn setpoint(&self) -> f32 {
+        self.setpoint
+    }
+
+    /// Whether the sequencer held the object at the last update (the detector armed when
+    /// detection is on).
+    pub fn holding(&self) -> bool {
+        self.holding
+    }
+
+    /// Whether detection is on (off: the detector runs unarmed and never reports).
+    pub fn detection(&self) -> bool {
+        self.detection
+    }
+
+    /// The detector.
+    pub fn detector(&self) -> &SlipDetector {
+        &self.detector
+    }
+}
+
+impl SlipGrasp {
+    /// The sequencer with `detector` beside it; `detection` off leaves the detector unarmed.
+    pub fn new(grasp: Grasp, detector: SlipDetector, detection: bool) -> Self {
+        let mut s = Self {
+            grasp,
+            detector: SlipGraspDetector {
+                detector,
+                detection,
+                pending: false,
+                setpoint: 0.0,
+                holding: false,
+            },
+        };
+        s.refresh();
+        s
+    }
+
+    /// Takes the sequencer's setpoint target and holding state for the detector samples up to
+    /// the next update (after every update; [`SlipGrasp::update`] does it).
+    #[inline]
+    pub fn refresh(&mut self) {
+        self.detector.setpoint = self.grasp.controller().setpoint_target().0;
+        self.detector.holding = matches!(
+            self.grasp.state(),
+            GraspState::ForceControl | GraspState::Hold | GraspState::Lift | GraspState::Place
+        );
+    }
+
+    /// One control sample: the sequencer with the latched verdict, then [`SlipGrasp::refresh`].
+    pub fn update(&mut self, readings: SensorReadings) -> Output {
+        let slip = self.detector.take_slip();
+        let out = self.grasp.update_with_slip(readings, slip);
+        self.refresh();
+        out
     }
 }
 

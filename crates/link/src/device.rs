@@ -7,6 +7,15 @@
 //! interrupt. A [`Meter`] brackets the firmware's `update` alone, so that its cost can be read
 //! back ([`Command::Budget`]).
 //!
+//! **Slip detection.** In grasp mode the sequencer has the firmware's slip detector beside it
+//! ([`SlipGrasp`], the glue the simulator's slip runner calls too). A [`Command::Burst`] carries
+//! one control sample and the film's samples since the last one at the detector's rate (10 at a
+//! 1 kHz controller and the 10 kHz detector; [`Command::ConfigureSlip`] sets the detector and
+//! reflex): [`detect_burst`] runs them through the detector, then [`grasp_update_with_slip`] the
+//! sequencer with the verdict. The meter brackets the two separately: `update`'s figure
+//! ([`Command::Budget`]) stays the sequencer's alone, the detector's is read back with
+//! [`Command::SlipBudget`].
+//!
 //! **Link-loss watchdog.** Armed by [`Command::Watchdog`] (off by default): every command is a
 //! heartbeat, stamped with the time of the last sample (the device's only clock); a sample more
 //! than the timeout after the last heartbeat stops the motor before the firmware's update
@@ -15,12 +24,13 @@
 //! thus leaves the jaws stopped within one timeout plus one sample period.
 
 use crate::message::{
-    Command, CommandKind, DeviceStatus, DriveOut, LinkError, Mode, Refusal, Reply, Sample, Setup,
-    Telemetry,
+    Burst, Command, CommandKind, DeviceStatus, DriveOut, LinkError, MAX_BURST, Mode, Refusal,
+    Reply, Sample, Setup, SlipBudget, SlipDriveOut, SlipSetup, Telemetry,
 };
 use piezogrip_firmware::units::{Newtons, Volts};
 use piezogrip_firmware::{
-    Fault, ForceController, Grasp, GraspConfig, GraspState, Output, SensorReadings,
+    Fault, ForceController, Grasp, GraspConfig, GraspState, Output, SensorReadings, SlipDetector,
+    SlipDetectorConfig, SlipGrasp, SlipGraspDetector,
 };
 
 /// A stopwatch bracketing each `update` (the image's SysTick; on a host, nothing).
@@ -49,7 +59,7 @@ impl Meter for NoMeter {
 enum Core {
     Unconfigured,
     Force(ForceController),
-    Grasp(Grasp),
+    Grasp(SlipGrasp),
 }
 
 /// Up to two replies to one frame (the answer, then telemetry if due).
@@ -75,6 +85,11 @@ pub struct Device {
     link_lost: bool,
     /// Conditioned force of the last sample, N.
     last_force: f32,
+    /// Film samples per control period a [`Command::Burst`] must carry (0: none can).
+    burst_len: u8,
+    /// A burst has arrived since the last configuration.
+    film_started: bool,
+    slip_budget: SlipBudget,
 }
 
 impl Default for Device {
@@ -105,6 +120,16 @@ impl Device {
             watchdog_us: 0,
             link_lost: false,
             last_force: 0.0,
+            burst_len: 0,
+            film_started: false,
+            slip_budget: SlipBudget {
+                bursts: 0,
+                samples: 0,
+                detector_ticks: 0,
+                detector_max: 0,
+                update_ticks: 0,
+                period_max: 0,
+            },
         }
     }
 
@@ -155,6 +180,9 @@ impl Device {
                 );
             }
             Command::Sample(s) => return self.sample(s, meter),
+            Command::Burst(b) => return self.burst(&b, meter),
+            Command::SlipBudget => return (Reply::SlipBudget(self.slip_budget), None),
+            Command::ConfigureSlip(setup) => self.configure_slip(&setup),
             other => self.control(other),
         };
         match reply {
@@ -174,16 +202,58 @@ impl Device {
                 c.preset_setpoint(Newtons(setpoint));
                 Core::Force(c)
             }
-            Mode::Grasp => Core::Grasp(
-                Grasp::try_new(GraspConfig {
+            Mode::Grasp => {
+                let grasp = Grasp::try_new(GraspConfig {
                     controller: config,
                     ..GraspConfig::default()
                 })
-                .map_err(Refusal::from_error)?,
-            ),
+                .map_err(Refusal::from_error)?;
+                let detector = SlipDetector::try_new(SlipDetectorConfig::default())
+                    .map_err(Refusal::from_error)?;
+                Core::Grasp(SlipGrasp::new(grasp, detector, true))
+            }
+        };
+        self.burst_len = match &self.core {
+            Core::Grasp(g) => burst_len(
+                g.grasp.controller().config().sample_period.0,
+                g.detector.detector().config(),
+            )
+            .unwrap_or(0),
+            _ => 0,
         };
         self.samples = 0;
         self.last_reading = None;
+        self.film_started = false;
+        self.slip_budget = SlipBudget::default();
+        Ok(())
+    }
+
+    fn configure_slip(&mut self, setup: &SlipSetup) -> Result<(), Refusal> {
+        let Core::Grasp(g) = &mut self.core else {
+            return Err(match self.core {
+                Core::Unconfigured => Refusal::NotConfigured,
+                _ => Refusal::WrongMode,
+            });
+        };
+        if !matches!(g.grasp.state(), GraspState::Open | GraspState::Stopped) {
+            return Err(Refusal::Busy);
+        }
+        let dc = setup.detector_config();
+        let detector = SlipDetector::try_new(dc).map_err(Refusal::from_error)?;
+        let reflex = setup.reflex_config();
+        reflex.validate().map_err(Refusal::from_error)?;
+        let controller = *g.grasp.controller().config();
+        let n = burst_len(controller.sample_period.0, &dc)
+            .ok_or(Refusal::Invalid(Refusal::parameter("slip.sample_period")))?;
+        let grasp = Grasp::try_new(GraspConfig {
+            controller,
+            reflex,
+            ..GraspConfig::default()
+        })
+        .map_err(Refusal::from_error)?;
+        *g = SlipGrasp::new(grasp, detector, setup.detection);
+        self.burst_len = n;
+        self.film_started = false;
         Ok(())
     }
 
@@ -206,22 +276,34 @@ impl Device {
                     approach_duty,
                 },
             ) => {
+                let g = &mut g.grasp;
                 if let Some(f) = g.controller().fault() {
                     return Err(Refusal::Faulted(f.code()));
                 }
                 let idle = matches!(g.state(), GraspState::Open | GraspState::Stopped);
-                let mut config = GraspConfig {
-                    controller: *g.controller().config(),
-                    ..GraspConfig::default()
-                };
+                let mut config = grasp_config(g);
                 if idle {
                     config.approach_duty = approach_duty;
                     *g = Grasp::try_new(config).map_err(Refusal::from_error)?;
                 }
                 g.start(Newtons(force)).map_err(Refusal::from_error)
             }
-            (Core::Grasp(g), C::Release) => g.release().map_err(Refusal::from_error),
-            (Core::Force(_), C::Grasp { .. } | C::Release)
+            (Core::Grasp(g), C::Release) => g.grasp.release().map_err(Refusal::from_error),
+            (Core::Grasp(g), C::Lift) => {
+                if g.grasp.lift() {
+                    Ok(())
+                } else {
+                    Err(Refusal::WrongPhase(g.grasp.state().into()))
+                }
+            }
+            (Core::Grasp(g), C::Place) => {
+                if g.grasp.place() {
+                    Ok(())
+                } else {
+                    Err(Refusal::WrongPhase(g.grasp.state().into()))
+                }
+            }
+            (Core::Force(_), C::Grasp { .. } | C::Release | C::Lift | C::Place)
             | (Core::Grasp(_), C::SetSetpoint { .. }) => Err(Refusal::WrongMode),
             (
                 core,
@@ -236,7 +318,7 @@ impl Device {
             (core, C::SetLimits { force_limit }) => {
                 let idle = match core {
                     Core::Grasp(g) => !matches!(
-                        g.state(),
+                        g.grasp.state(),
                         GraspState::Approach
                             | GraspState::Contact
                             | GraspState::ForceControl
@@ -248,12 +330,9 @@ impl Device {
                     return Err(Refusal::Busy);
                 }
                 if let Core::Grasp(g) = core {
-                    let mut config = GraspConfig {
-                        controller: *g.controller().config(),
-                        ..GraspConfig::default()
-                    };
+                    let mut config = grasp_config(&g.grasp);
                     config.controller.supervisor.force_limit = Newtons(force_limit);
-                    *g = Grasp::try_new(config).map_err(Refusal::from_error)?;
+                    g.grasp = Grasp::try_new(config).map_err(Refusal::from_error)?;
                 }
                 Ok(())
             }
@@ -266,7 +345,7 @@ impl Device {
             (core, C::ResetFault) => {
                 self.link_lost = false;
                 match core {
-                    Core::Grasp(g) => g.reset(),
+                    Core::Grasp(g) => g.grasp.reset(),
                     Core::Force(c) => c.reset(),
                     Core::Unconfigured => {}
                 }
@@ -281,7 +360,10 @@ impl Device {
                 | C::Sample(_)
                 | C::Watchdog { .. }
                 | C::Status
-                | C::Stop,
+                | C::Stop
+                | C::ConfigureSlip(_)
+                | C::Burst(_)
+                | C::SlipBudget,
             ) => Ok(()),
         }
     }
@@ -309,18 +391,96 @@ impl Device {
                 (out, None, false, false)
             }
             Core::Grasp(g) => {
+                // A slip latched by a burst waits for the next burst's update.
                 meter.start();
-                let out = grasp_update(g, readings);
+                let out = grasp_update(&mut g.grasp, readings);
                 let d = meter.stop();
-                let st = g.status();
+                g.refresh();
+                let st = g.grasp.status();
                 self.account(d);
                 (out, Some(st.state.into()), st.reached_goal, st.stalled)
             }
         };
+        let drive = drive_out(&out, phase, reached_goal, stalled);
+        (Reply::Drive(drive), self.after_sample(&s, &out, &drive))
+    }
+
+    /// One control sample with the film's samples since the last one ([`Command::Burst`]): the
+    /// detector over the film (one meter bracket), then the sequencer with its verdict (another),
+    /// then the drive, and telemetry when due.
+    pub fn burst<M: Meter>(&mut self, b: &Burst, meter: &mut M) -> Replies {
+        let s = b.sample;
+        let n = b.count;
+        let first = !self.film_started;
+        let reason = match self.core {
+            Core::Grasp(_) => None,
+            Core::Unconfigured => Some(Refusal::NotConfigured),
+            Core::Force(_) => Some(Refusal::WrongMode),
+        };
+        if let Some(reason) = reason {
+            return (refused(CommandKind::Burst, reason), None);
+        }
+        if !(n == self.burst_len && n > 0 || n == 0 && first) {
+            return (
+                refused(
+                    CommandKind::Burst,
+                    Refusal::BurstCount {
+                        got: n,
+                        expected: self.burst_len,
+                    },
+                ),
+                None,
+            );
+        }
+        self.film_started = true;
+        let readings = SensorReadings::new(Volts(s.strain_gauge), s.pvdf.map(Volts), s.now_us);
+        self.now_us = s.now_us;
+        if self.watchdog_us > 0
+            && !self.link_lost
+            && s.now_us.saturating_sub(self.heard_us) > u64::from(self.watchdog_us)
+        {
+            self.lose_link();
+        }
+        let Core::Grasp(g) = &mut self.core else {
+            return (refused(CommandKind::Burst, Refusal::WrongMode), None);
+        };
+        meter.start();
+        let onsets = detect_burst(&mut g.detector, &b.film, n, b.blank);
+        let dd = meter.stop();
+        let slip = g.detector.take_slip();
+        meter.start();
+        let out = grasp_update_with_slip(&mut g.grasp, readings, slip);
+        let d = meter.stop();
+        g.refresh();
+        let st = g.grasp.status();
+        let (setpoint, holding) = (g.detector.setpoint(), g.detector.holding());
+        self.account(d);
+        if n > 0 {
+            let b = &mut self.slip_budget;
+            b.bursts = b.bursts.wrapping_add(1);
+            b.samples = b.samples.wrapping_add(u32::from(n));
+            b.detector_ticks += u64::from(dd);
+            b.detector_max = b.detector_max.max(dd);
+            b.update_ticks += u64::from(d);
+            b.period_max = b.period_max.max(dd.saturating_add(d));
+        }
+        let drive = drive_out(&out, Some(st.state.into()), st.reached_goal, st.stalled);
+        let reply = Reply::SlipDrive(SlipDriveOut {
+            drive,
+            onsets,
+            setpoint,
+            holding,
+            slip_count: st.slip_count,
+            extra_force: st.extra_force.0,
+        });
+        (reply, self.after_sample(&s, &out, &drive))
+    }
+
+    fn after_sample(&mut self, s: &Sample, out: &Output, drive: &DriveOut) -> Option<Reply> {
+        let phase = drive.phase;
         self.last_reading = Some(s.strain_gauge);
         self.last_force = out.force;
         self.samples = self.samples.wrapping_add(1);
-        let drive = drive_out(&out, phase, reached_goal, stalled);
         let telemetry = (self.telemetry_every > 0
             && self.samples.is_multiple_of(u32::from(self.telemetry_every)))
         .then(|| {
@@ -335,7 +495,7 @@ impl Device {
                 faults_seen: self.faults_seen(),
             })
         });
-        (Reply::Drive(drive), telemetry)
+        telemetry
     }
 
     fn account(&mut self, d: u32) {
@@ -348,7 +508,7 @@ impl Device {
     fn faults_seen(&self) -> u16 {
         match &self.core {
             Core::Force(c) => c.faults_seen().bits(),
-            Core::Grasp(g) => g.controller().faults_seen().bits(),
+            Core::Grasp(g) => g.grasp.controller().faults_seen().bits(),
             Core::Unconfigured => 0,
         }
     }
@@ -395,6 +555,7 @@ impl Device {
                 st.target = c.setpoint().0;
             }
             Core::Grasp(g) => {
+                let g = &g.grasp;
                 let s = g.status();
                 st.phase = Some(s.state.into());
                 st.target = s.target.0;
@@ -413,7 +574,7 @@ impl Device {
     pub fn stop(&mut self) {
         match &mut self.core {
             Core::Force(c) => c.trip(Fault::External),
-            Core::Grasp(g) => g.controller_mut().trip(Fault::External),
+            Core::Grasp(g) => g.grasp.controller_mut().trip(Fault::External),
             Core::Unconfigured => {}
         }
     }
@@ -432,9 +593,53 @@ pub fn grasp_update(g: &mut Grasp, readings: SensorReadings) -> Output {
     g.update(readings)
 }
 
+/// The sequencer's `update` with the slip detector's verdict, out of line
+/// (`grasp_update_with_slip`, the burst's update path).
+#[inline(never)]
+pub fn grasp_update_with_slip(g: &mut Grasp, readings: SensorReadings, slip: bool) -> Output {
+    g.update_with_slip(readings, slip)
+}
+
+/// The slip detector over one burst's film samples (`film[..count]`, `count` ≤ [`MAX_BURST`],
+/// bit `j` of `blank` blanking sample `j`): the onsets as bits. Out of line (`detect_burst`),
+/// the detector's path for the no-library-call check.
+#[inline(never)]
+pub fn detect_burst(
+    d: &mut SlipGraspDetector,
+    film: &[f32; MAX_BURST],
+    count: u8,
+    blank: u16,
+) -> u16 {
+    let mut onsets = 0u16;
+    for (j, &x) in film.iter().enumerate().take(usize::from(count)) {
+        if d.detect(x, (blank >> j) & 1 != 0).onset {
+            onsets |= 1 << j;
+        }
+    }
+    onsets
+}
+
+/// Film samples per control period for the controller's period `t` (s) and the detector's: a
+/// whole number in [1, MAX_BURST] (to 0.1 %), or `None`.
+fn burst_len(t: f32, d: &SlipDetectorConfig) -> Option<u8> {
+    let q = t / d.sample_period.0;
+    let n = (q + 0.5) as u32;
+    let whole = n >= 1 && (q - n as f32).abs() <= 1e-3 * q;
+    (whole && n as usize <= MAX_BURST).then_some(n as u8)
+}
+
+/// The sequencer's configuration to rebuild it with (its controller and reflex kept).
+fn grasp_config(g: &Grasp) -> GraspConfig {
+    GraspConfig {
+        controller: *g.controller().config(),
+        reflex: *g.reflex(),
+        ..GraspConfig::default()
+    }
+}
+
 fn controller_mut(core: &mut Core) -> Result<&mut ForceController, Refusal> {
     match core {
-        Core::Grasp(g) => Ok(g.controller_mut()),
+        Core::Grasp(g) => Ok(g.grasp.controller_mut()),
         Core::Force(c) => Ok(c),
         Core::Unconfigured => Err(Refusal::NotConfigured),
     }

@@ -1,8 +1,10 @@
 //! The messages: host → device [`Command`]s, device → host [`Reply`]s. Plain `Copy` data with
 //! SI units in `f32`, the firmware's own number type, so that nothing is rounded on the way.
 
-use piezogrip_firmware::units::{Hertz, Seconds, Volts};
-use piezogrip_firmware::{ControllerConfig, Fault, GraspState, Law};
+use piezogrip_firmware::units::{Hertz, Newtons, Seconds, Volts};
+use piezogrip_firmware::{
+    ControllerConfig, Fault, GraspState, Law, ReflexConfig, SlipDetectorConfig,
+};
 use serde::{Deserialize, Serialize};
 
 /// Which PD law (the firmware's [`Law`]).
@@ -118,6 +120,141 @@ pub struct Sample {
     pub now_us: u64,
 }
 
+/// Film samples a [`Burst`] can carry: one control period's at the detector's rate (10 at the
+/// defaults: a 1 kHz controller, a 10 kHz detector).
+pub const MAX_BURST: usize = 10;
+
+/// One control sample with the film's samples since the last one, at the slip detector's rate
+/// ([`Command::Burst`]): what the image's slip detector and grasp sequencer run on.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Burst {
+    /// The control sample (the sequencer's readings).
+    pub sample: Sample,
+    /// Film samples in `film`: the device's samples per control period ([`SlipSetup`]), or 0 in
+    /// the first burst after a configuration (no film precedes the first control sample).
+    pub count: u8,
+    /// PVDF buffer output (normal + shear channel), V, oldest first; `film[count..]` unused.
+    pub film: [f32; MAX_BURST],
+    /// Bit `j`: film sample `j` follows a bridge edge (the PWM timer's edge flag), so the
+    /// detector blanks it.
+    pub blank: u16,
+}
+
+impl Burst {
+    /// A burst of `film` (at most [`MAX_BURST`] samples; more are refused as `None`) with the
+    /// blank flags `blank`, beside the control sample `sample`.
+    pub fn new(sample: Sample, film: &[f32], blank: &[bool]) -> Option<Self> {
+        if film.len() > MAX_BURST || blank.len() != film.len() {
+            return None;
+        }
+        let mut b = Self {
+            sample,
+            count: film.len() as u8,
+            film: [0.0; MAX_BURST],
+            blank: 0,
+        };
+        b.film[..film.len()].copy_from_slice(film);
+        for (j, &x) in blank.iter().enumerate() {
+            if x {
+                b.blank |= 1 << j;
+            }
+        }
+        Some(b)
+    }
+}
+
+/// The slip detector and reflex of the grasp mode ([`Command::ConfigureSlip`]): the firmware's
+/// [`SlipDetectorConfig`] and [`ReflexConfig`] field by field.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SlipSetup {
+    /// Whether the detector reports slips (off: it runs unarmed, and the reflex never acts).
+    pub detection: bool,
+    /// Detector sample period, s; the controller's period must be a whole multiple of it, at
+    /// most [`MAX_BURST`] times.
+    pub sample_period: f32,
+    /// Lower band edge, Hz.
+    pub band_low: f32,
+    /// Upper band edge, Hz.
+    pub band_high: f32,
+    /// Energy smoothing, s.
+    pub energy_time: f32,
+    /// Baseline time constant, s.
+    pub baseline_time: f32,
+    /// Least baseline energy, V².
+    pub floor: f32,
+    /// CUSUM allowance.
+    pub drift: f32,
+    /// CUSUM threshold.
+    pub threshold: f32,
+    /// Quiet time after arming, setpoint changes and detections, s.
+    pub suppress_time: f32,
+    /// The reflex raises the target on slip.
+    pub reflex: bool,
+    /// Reflex multiplier of the target.
+    pub reflex_factor: f32,
+    /// Reflex step, N.
+    pub reflex_step: f32,
+    /// Reflex refractory time, s.
+    pub reflex_refractory: f32,
+}
+
+impl Default for SlipSetup {
+    fn default() -> Self {
+        Self::from_configs(
+            true,
+            &SlipDetectorConfig::default(),
+            &ReflexConfig::default(),
+        )
+    }
+}
+
+impl SlipSetup {
+    /// The setup of these configurations.
+    pub fn from_configs(detection: bool, d: &SlipDetectorConfig, r: &ReflexConfig) -> Self {
+        Self {
+            detection,
+            sample_period: d.sample_period.0,
+            band_low: d.band_low.0,
+            band_high: d.band_high.0,
+            energy_time: d.energy_time.0,
+            baseline_time: d.baseline_time.0,
+            floor: d.floor,
+            drift: d.drift,
+            threshold: d.threshold,
+            suppress_time: d.suppress_time.0,
+            reflex: r.enabled,
+            reflex_factor: r.factor,
+            reflex_step: r.step.0,
+            reflex_refractory: r.refractory.0,
+        }
+    }
+
+    /// The detector's configuration.
+    pub fn detector_config(&self) -> SlipDetectorConfig {
+        SlipDetectorConfig {
+            sample_period: Seconds(self.sample_period),
+            band_low: Hertz(self.band_low),
+            band_high: Hertz(self.band_high),
+            energy_time: Seconds(self.energy_time),
+            baseline_time: Seconds(self.baseline_time),
+            floor: self.floor,
+            drift: self.drift,
+            threshold: self.threshold,
+            suppress_time: Seconds(self.suppress_time),
+        }
+    }
+
+    /// The reflex's configuration.
+    pub fn reflex_config(&self) -> ReflexConfig {
+        ReflexConfig {
+            enabled: self.reflex,
+            factor: self.reflex_factor,
+            step: Newtons(self.reflex_step),
+            refractory: Seconds(self.reflex_refractory),
+        }
+    }
+}
+
 /// Host → device.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Command {
@@ -181,6 +318,22 @@ pub enum Command {
     /// Stop the motor at once where it is (latches [`Fault::External`]; the action's cancel).
     /// Follow with [`Command::ResetFault`] to leave the jaws stopped and the device usable.
     Stop,
+    /// Grasp mode, while the sequencer is idle (Open or Stopped): the slip detector and the
+    /// reflex (appended, as every command below: earlier indices unchanged). Refused with the
+    /// parameter the firmware rejects, `slip.sample_period` when the controller's period is not
+    /// a whole multiple of the detector's (at most [`MAX_BURST`] times).
+    ConfigureSlip(SlipSetup),
+    /// Grasp mode: lift (Romano's LiftAndHold, the reflex armed); from ForceControl or Hold,
+    /// refused as [`Refusal::WrongPhase`] otherwise.
+    Lift,
+    /// Grasp mode: put the object down (from Lift; [`Refusal::WrongPhase`] otherwise).
+    Place,
+    /// Grasp mode, processor in the loop: the film's samples since the last control sample run
+    /// through the slip detector, then the sequencer on the control sample with its verdict;
+    /// answered by [`Reply::SlipDrive`]. A wrong count is refused as [`Refusal::BurstCount`].
+    Burst(Burst),
+    /// Ask for the measured cost of the slip detector ([`Reply::SlipBudget`]).
+    SlipBudget,
 }
 
 /// A command's name, for acknowledgements and refusals.
@@ -214,6 +367,16 @@ pub enum CommandKind {
     Status,
     /// [`Command::Stop`].
     Stop,
+    /// [`Command::ConfigureSlip`].
+    ConfigureSlip,
+    /// [`Command::Lift`].
+    Lift,
+    /// [`Command::Place`].
+    Place,
+    /// [`Command::Burst`].
+    Burst,
+    /// [`Command::SlipBudget`].
+    SlipBudget,
 }
 
 impl Command {
@@ -234,6 +397,11 @@ impl Command {
             Command::Watchdog { .. } => CommandKind::Watchdog,
             Command::Status => CommandKind::Status,
             Command::Stop => CommandKind::Stop,
+            Command::ConfigureSlip(_) => CommandKind::ConfigureSlip,
+            Command::Lift => CommandKind::Lift,
+            Command::Place => CommandKind::Place,
+            Command::Burst(_) => CommandKind::Burst,
+            Command::SlipBudget => CommandKind::SlipBudget,
         }
     }
 }
@@ -381,11 +549,22 @@ pub enum Refusal {
     /// The firmware rejected a value; the parameter is named by its index in
     /// [`Refusal::PARAMETERS`] (255: not in the table).
     Invalid(u8),
+    /// A [`Command::Burst`] with another number of film samples than the device's per control
+    /// period (appended: earlier indices unchanged).
+    BurstCount {
+        /// Film samples the burst carried.
+        got: u8,
+        /// Film samples per control period the device expects (0: the controller's period is
+        /// no whole multiple of the detector's).
+        expected: u8,
+    },
+    /// The grasp sequencer is in another phase than the command needs (its present phase).
+    WrongPhase(GraspPhase),
 }
 
 impl Refusal {
     /// Parameter names the firmware may reject, indexed by [`Refusal::Invalid`].
-    pub const PARAMETERS: [&'static str; 12] = [
+    pub const PARAMETERS: [&'static str; 25] = [
         "sample_period",
         "gain",
         "rate_gain",
@@ -398,7 +577,29 @@ impl Refusal {
         "pvdf.highpass",
         "tare",
         "setpoint",
+        // Appended: the slip detector and reflex ([`Command::ConfigureSlip`]).
+        "slip.sample_period",
+        "slip.band_low",
+        "slip.band_high",
+        "slip.band_low..slip.band_high",
+        "slip.energy_time",
+        "slip.baseline_time",
+        "slip.floor",
+        "slip.drift",
+        "slip.threshold",
+        "slip.suppress_time",
+        "reflex.factor",
+        "reflex.step",
+        "reflex.refractory",
     ];
+
+    /// The index of `name` in [`Refusal::PARAMETERS`] (255: not in it).
+    pub fn parameter(name: &str) -> u8 {
+        Self::PARAMETERS
+            .iter()
+            .position(|p| *p == name)
+            .map_or(255, |i| i as u8)
+    }
 
     /// The refusal for a firmware [`piezogrip_firmware::Error`].
     pub fn from_error(e: piezogrip_firmware::Error) -> Self {
@@ -409,8 +610,7 @@ impl Refusal {
             E::InvertedRange(n) => n,
             E::AboveMaximum { name, .. } | E::BelowMinimum { name, .. } => name,
         };
-        let i = Self::PARAMETERS.iter().position(|p| *p == name);
-        Refusal::Invalid(i.map_or(255, |i| i as u8))
+        Refusal::Invalid(Self::parameter(name))
     }
 }
 
@@ -456,6 +656,14 @@ impl core::fmt::Display for LinkError {
                     "{command:?} refused: fault {c} latched ({})",
                     Fault::from_code(*c).map_or("unknown", |f| f.description())
                 ),
+                Refusal::BurstCount { got, expected } => write!(
+                    f,
+                    "{command:?} refused: `count` {got} film samples, expected {expected} per control sample (the controller's period over the detector's; 0 only in the first burst after a configuration)"
+                ),
+                Refusal::WrongPhase(p) => write!(
+                    f,
+                    "{command:?} refused: the grasp sequencer is in {p:?} (Lift from ForceControl or Hold, Place from Lift)"
+                ),
                 other => write!(f, "{command:?} refused: {other:?}"),
             },
         }
@@ -497,6 +705,46 @@ pub enum Reply {
     /// The answer to [`Command::Status`] (appended: earlier indices unchanged); a virtual gripper
     /// also pushes it whenever the phase, the goal flags, the fault or `link_lost` change.
     Status(DeviceStatus),
+    /// The answer to a [`Command::Burst`] (appended: earlier indices unchanged).
+    SlipDrive(SlipDriveOut),
+    /// The measured cost of the slip detector and of the control periods that ran it
+    /// ([`Command::SlipBudget`]); the meter's unit as in [`Reply::Budget`].
+    SlipBudget(SlipBudget),
+}
+
+/// The answer to a [`Command::Burst`]: the drive, and what the slip detector did.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SlipDriveOut {
+    /// The sequencer's output, as for a [`Command::Sample`].
+    pub drive: DriveOut,
+    /// Bit `j`: film sample `j` of the burst was a slip onset.
+    pub onsets: u16,
+    /// The setpoint target the detector watches until the next burst, N.
+    pub setpoint: f32,
+    /// The sequencer holds the object (ForceControl, Hold, Lift, Place): the detector armed if
+    /// detection is on.
+    pub holding: bool,
+    /// Slips the sequencer counted in this grasp.
+    pub slip_count: u32,
+    /// Extra force the reflex added, N.
+    pub extra_force: f32,
+}
+
+/// The slip detector's measured cost ([`Reply::SlipBudget`]), in meter ticks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct SlipBudget {
+    /// Bursts with film samples measured.
+    pub bursts: u32,
+    /// Film samples run through the detector in them.
+    pub samples: u32,
+    /// Ticks in the detector, over all bursts (one bracket per burst).
+    pub detector_ticks: u64,
+    /// Most ticks in one burst's detector.
+    pub detector_max: u32,
+    /// Ticks in the sequencer's update of those control periods.
+    pub update_ticks: u64,
+    /// Most ticks in one control period (its detector samples + its update).
+    pub period_max: u32,
 }
 
 /// What the device reports about itself: enough for a GripperCommand result.

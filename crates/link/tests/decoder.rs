@@ -6,8 +6,8 @@
 //! every frame the device is sent gets exactly one answer.
 
 use piezogrip_link::{
-    Command, Decoder, Device, LawCode, LinkError, MAX_ENCODED, Mode, NoMeter, Refusal, Reply,
-    Sample, Setup, encode,
+    Burst, Command, Decoder, Device, LawCode, LinkError, MAX_ENCODED, Mode, NoMeter, Refusal,
+    Reply, Sample, Setup, SlipSetup, encode,
 };
 use proptest::prelude::*;
 
@@ -45,6 +45,53 @@ fn command() -> impl Strategy<Value = Command> {
         any::<u32>().prop_map(|timeout_us| Command::Watchdog { timeout_us }),
         Just(Command::Status),
         Just(Command::Stop),
+        (
+            any::<u32>(),
+            proptest::option::of(any::<u32>()),
+            any::<u64>(),
+            any::<u8>(),
+            proptest::array::uniform10(any::<u32>()),
+            any::<u16>(),
+        )
+            .prop_map(|(g, p, t, count, film, blank)| {
+                Command::Burst(Burst {
+                    sample: Sample {
+                        strain_gauge: f32::from_bits(g),
+                        pvdf: p.map(f32::from_bits),
+                        now_us: t,
+                    },
+                    count,
+                    film: film.map(f32::from_bits),
+                    blank,
+                })
+            }),
+        (
+            any::<bool>(),
+            proptest::array::uniform12(any::<u32>()),
+            any::<bool>()
+        )
+            .prop_map(|(detection, f, reflex)| {
+                let f = f.map(f32::from_bits);
+                Command::ConfigureSlip(SlipSetup {
+                    detection,
+                    sample_period: f[0],
+                    band_low: f[1],
+                    band_high: f[2],
+                    energy_time: f[3],
+                    baseline_time: f[4],
+                    floor: f[5],
+                    drift: f[6],
+                    threshold: f[7],
+                    suppress_time: f[8],
+                    reflex,
+                    reflex_factor: f[9],
+                    reflex_step: f[10],
+                    reflex_refractory: f[11],
+                })
+            }),
+        Just(Command::Lift),
+        Just(Command::Place),
+        Just(Command::SlipBudget),
     ]
 }
 

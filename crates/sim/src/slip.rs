@@ -28,7 +28,7 @@ use crate::error::{Error, Result};
 use piezogrip_firmware::units::{Newtons, Volts};
 use piezogrip_firmware::{
     ControllerConfig, Grasp, GraspConfig, GraspState, ReflexConfig, SlipDetector,
-    SlipDetectorConfig,
+    SlipDetectorConfig, SlipGrasp, SlipSample,
 };
 use piezogrip_plant::{Apparatus, Arm, Initial, Plant, PullProfile, ShearFilm, SlipContact};
 use rayon::prelude::*;
@@ -266,8 +266,140 @@ fn bad(parameter: &'static str, value: f64, allowed: &str) -> Error {
     }
 }
 
-/// Runs one slip scenario (module docs). `record` keeps a row per record interval.
+/// The firmware side of a slip run: the grasp sequencer with its slip detector, in-process
+/// ([`InProcess`]) or on another processor (the PIL crate's image behind the device link). The
+/// runner calls it at the controller's sample instants: the host's commands first, then
+/// [`SlipFirmware::control`] with that sample's readings and the film's samples since the last
+/// control sample (the detector's rate, blanked where they follow a bridge edge).
+pub trait SlipFirmware {
+    /// Lift (`Grasp::lift`): whether the sequencer entered Lift.
+    fn lift(&mut self) -> Result<bool>;
+    /// Put down (`Grasp::place`).
+    fn place(&mut self) -> Result<()>;
+    /// Release (`Grasp::release`); a refusal by the firmware is not an error here.
+    fn release(&mut self) -> Result<()>;
+    /// A new force target, N (`Grasp::start`); a refusal by the firmware is not an error here.
+    fn start(&mut self, target: f32) -> Result<()>;
+    /// One control sample: the detector over `film` (V, with `blank`), then the sequencer on
+    /// `readings` with the verdict (`SlipGrasp`). `samples[j]` receives what detector sample `j`
+    /// computed, as far as the firmware reports it (at least `onset`).
+    fn control(
+        &mut self,
+        readings: piezogrip_firmware::SensorReadings,
+        film: &[f32],
+        blank: &[bool],
+        samples: &mut [SlipSample],
+    ) -> Result<SlipControl>;
+}
+
+/// What one control sample of a [`SlipFirmware`] returned.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlipControl {
+    /// PWM duty in [0, 1].
+    pub duty: f32,
+    /// Bridge direction.
+    pub direction: piezogrip_firmware::Direction,
+    /// The setpoint target the detector watches until the next control sample, N.
+    pub setpoint: f32,
+    /// The sequencer holds the object (ForceControl, Hold, Lift, Place): the detector armed.
+    pub holding: bool,
+    /// Slips the sequencer counted in this grasp.
+    pub slip_count: u32,
+    /// Extra force the reflex added, N.
+    pub extra_force: f32,
+    /// The sequencer's state after this sample.
+    pub state: GraspState,
+}
+
+/// The firmware in-process: [`SlipGrasp`] called directly (the simulator's own slip runs).
+#[derive(Debug, Clone, Copy)]
+pub struct InProcess {
+    /// The sequencer and its detector.
+    pub fw: SlipGrasp,
+}
+
+impl InProcess {
+    /// The sequencer of `config` started at `opts.grip`, the detector of `opts.detector`.
+    pub fn new(config: GraspConfig, opts: &SlipOptions) -> Result<Self> {
+        let fw = |e: piezogrip_firmware::Error| Error::Firmware(e);
+        let mut grasp = Grasp::try_new(config).map_err(fw)?;
+        grasp.start(Newtons(opts.grip as f32)).map_err(fw)?;
+        let detector = SlipDetector::try_new(opts.detector).map_err(fw)?;
+        Ok(Self {
+            fw: SlipGrasp::new(grasp, detector, opts.detection),
+        })
+    }
+}
+
+impl SlipFirmware for InProcess {
+    fn lift(&mut self) -> Result<bool> {
+        Ok(self.fw.grasp.lift())
+    }
+    fn place(&mut self) -> Result<()> {
+        self.fw.grasp.place();
+        Ok(())
+    }
+    fn release(&mut self) -> Result<()> {
+        let _ = self.fw.grasp.release();
+        Ok(())
+    }
+    fn start(&mut self, target: f32) -> Result<()> {
+        let _ = self.fw.grasp.start(Newtons(target));
+        Ok(())
+    }
+    fn control(
+        &mut self,
+        readings: piezogrip_firmware::SensorReadings,
+        film: &[f32],
+        blank: &[bool],
+        samples: &mut [SlipSample],
+    ) -> Result<SlipControl> {
+        for ((&x, &b), out) in film.iter().zip(blank).zip(samples.iter_mut()) {
+            *out = self.fw.detector.detect(x, b);
+        }
+        let out = self.fw.update(readings);
+        let status = self.fw.grasp.status();
+        Ok(SlipControl {
+            duty: out.duty.get(),
+            direction: out.direction,
+            setpoint: self.fw.detector.setpoint(),
+            holding: self.fw.detector.holding(),
+            slip_count: status.slip_count,
+            extra_force: status.extra_force.0,
+            state: status.state,
+        })
+    }
+}
+
+/// The sequencer's configuration of a slip run: the options' controller and reflex, the rest
+/// [`GraspConfig::default`].
+pub fn grasp_config(opts: &SlipOptions) -> GraspConfig {
+    GraspConfig {
+        controller: opts.controller,
+        reflex: opts.reflex,
+        ..GraspConfig::default()
+    }
+}
+
+/// Runs one slip scenario (module docs) with the firmware in-process. `record` keeps a row per
+/// record interval.
 pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Result<SlipRun> {
+    run_slip_with(apparatus, opts, record, |config| {
+        InProcess::new(config, opts)
+    })
+}
+
+/// Runs one slip scenario with the firmware `build` makes from the sequencer's configuration
+/// (called once the options are checked). The detector's samples of a control period are run at
+/// the next control sample (as a burst, the way the device link carries them), before the
+/// sequencer's update; the film's samples after the last control sample are not run (no control
+/// sample follows them).
+pub fn run_slip_with<F: SlipFirmware>(
+    apparatus: &Apparatus,
+    opts: &SlipOptions,
+    record: bool,
+    build: impl FnOnce(GraspConfig) -> Result<F>,
+) -> Result<SlipRun> {
     let mut app = apparatus.clone();
     app.slip.mass = opts.mass;
     app.slip.static_friction = opts.static_friction;
@@ -310,15 +442,8 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
         f64::from(opts.detector.sample_period.0),
         "slip.sample_period",
     )?;
-    let config = GraspConfig {
-        controller: opts.controller,
-        reflex: opts.reflex,
-        ..GraspConfig::default()
-    };
+    let config = grasp_config(opts);
     let fw = |e: piezogrip_firmware::Error| Error::Firmware(e);
-    let mut grasp = Grasp::try_new(config).map_err(fw)?;
-    grasp.start(Newtons(opts.grip as f32)).map_err(fw)?;
-    let mut detector = SlipDetector::try_new(opts.detector).map_err(fw)?;
     let mut passive = Vec::with_capacity(opts.roc_thresholds.len());
     for &th in &opts.roc_thresholds {
         let det = SlipDetector::try_new(SlipDetectorConfig {
@@ -335,6 +460,7 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
             },
         });
     }
+    let mut firmware = build(config)?;
     let mut plant = Plant::new(&app, Initial::Open { gap: opts.gap }, opts.seed)?;
     let mut contact = SlipContact::new(&app.slip, opts.pull.clone(), opts.seed)?;
     let mut shear = ShearFilm::new(&app.pvdf, &app.shear, &app.simulation, opts.seed)?;
@@ -351,7 +477,6 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
     let mut since_edge = u64::MAX;
     let mut last_bridge = 0.0;
     let mut drive = firmware_drive(0.0, piezogrip_firmware::Direction::Close, full_scale);
-    let mut pending_slip = false;
     let mut lifted_once = false;
     let mut placed = false;
     let mut released = false;
@@ -370,9 +495,30 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
     let mut least: Option<(f64, f64)> = None;
     let mut held_since: Option<f64> = None;
     let mut armed = false;
-    let mut sample = Default::default();
+    let mut sample = SlipSample::default();
     let mut film_last = plant.last_readings().rate_signal;
     let (mut lift_time, mut place_time) = (None, None);
+    // The burst of detector samples since the last control sample: the film (V), blanked or
+    // not, the sample's time (s) and whether an element slid within the false-alarm window.
+    let per_burst = (ctl_every / det_every + 1) as usize;
+    let mut burst_film: Vec<f32> = Vec::with_capacity(per_burst);
+    let mut burst_blank: Vec<bool> = Vec::with_capacity(per_burst);
+    let mut burst_time: Vec<f64> = Vec::with_capacity(per_burst);
+    let mut burst_truly: Vec<bool> = Vec::with_capacity(per_burst);
+    let mut burst_out: Vec<SlipSample> = Vec::with_capacity(per_burst);
+    // Rows recorded during the burst: (row, detector samples of the burst before it).
+    let mut row_patch: Vec<(usize, usize)> = Vec::new();
+    // What the detector watches until the next control sample (the firmware's view).
+    let (mut watch_setpoint, mut watch_holding) = (0.0f32, false);
+    let mut last = SlipControl {
+        duty: 0.0,
+        direction: piezogrip_firmware::Direction::Close,
+        setpoint: 0.0,
+        holding: false,
+        slip_count: 0,
+        extra_force: 0.0,
+        state: GraspState::Approach,
+    };
     // Phases of the three clocks (a step is due at phase 0): counters, not a division per step.
     let (mut ctl_phase, mut det_phase, mut record_phase) = (0u64, 0u64, 0u64);
     let tick = |phase: &mut u64, every: u64| {
@@ -387,44 +533,86 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
         let t = k as f64 * dt;
         if tick(&mut ctl_phase, ctl_every) {
             // Host commands at the controller's rate.
-            if !lifted_once && t >= opts.lift_at && grasp.lift() {
+            if !lifted_once && t >= opts.lift_at && firmware.lift()? {
                 lifted_once = true;
                 lift_time = Some(t);
             }
             if lifted_once && !placed && t >= opts.place_at {
-                grasp.place();
+                firmware.place()?;
                 placed = true;
                 place_time = Some(t);
             }
             if placed && !released && t >= opts.place_at + opts.load_time + 0.1 {
-                let _ = grasp.release();
+                firmware.release()?;
                 released = true;
             }
             while let Some(&&(ts, target)) = steps_iter.peek() {
                 if t < ts {
                     break;
                 }
-                let _ = grasp.start(Newtons(target as f32));
+                firmware.start(target as f32)?;
                 if lifted_once && !placed {
-                    grasp.lift();
+                    firmware.lift()?;
                 }
                 steps_iter.next();
             }
             let r = plant.last_readings();
-            let out = grasp.update_with_slip(
+            burst_out.clear();
+            burst_out.resize(burst_film.len(), SlipSample::default());
+            let c = firmware.control(
                 piezogrip_firmware::SensorReadings::new(
                     Volts(r.gauge_volts as f32),
                     Some(Volts(film_last as f32)),
                     (t * 1e6).round() as u64,
                 ),
-                pending_slip,
-            );
-            pending_slip = false;
-            drive = firmware_drive(out.duty.get(), out.direction, full_scale);
-            armed = matches!(
-                grasp.state(),
-                GraspState::ForceControl | GraspState::Hold | GraspState::Lift | GraspState::Place
-            );
+                &burst_film,
+                &burst_blank,
+                &mut burst_out,
+            )?;
+            // The burst's outcome, at the times its samples were taken.
+            for (j, out) in burst_out.iter().enumerate() {
+                let (time, truly) = (burst_time[j], burst_truly[j]);
+                if out.onset {
+                    if truly {
+                        acting.detected_at.get_or_insert(time);
+                    } else {
+                        acting.false_alarms += 1;
+                    }
+                }
+                for p in &mut passive {
+                    let x = burst_film[j];
+                    if p.det
+                        .update(x, burst_blank[j], watch_setpoint, watch_holding)
+                        .onset
+                    {
+                        if truly {
+                            p.out.detected_at.get_or_insert(time);
+                        } else {
+                            p.out.false_alarms += 1;
+                        }
+                    }
+                }
+            }
+            for &(row, m) in &row_patch {
+                if m > 0 {
+                    let s: &mut SlipRow = &mut rows[row];
+                    s.energy = burst_out[m - 1].energy;
+                    s.cusum = burst_out[m - 1].cusum;
+                }
+            }
+            if let Some(s) = burst_out.last() {
+                sample = *s;
+            }
+            row_patch.clear();
+            burst_film.clear();
+            burst_blank.clear();
+            burst_time.clear();
+            burst_truly.clear();
+            watch_setpoint = c.setpoint;
+            watch_holding = c.holding;
+            drive = firmware_drive(c.duty, c.direction, full_scale);
+            armed = c.holding;
+            last = c;
         }
         plant.step_ref(drive);
         if !plant.is_sane() {
@@ -476,32 +664,15 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
         } else {
             held_since = None;
         }
-        // The detector at its own rate.
+        // The detector's sample, run with the burst at the next control sample.
         if tick(&mut det_phase, det_every) {
-            let blank = since_edge < blank_steps;
-            let setpoint = grasp.controller().setpoint_target().0;
-            let x = film as f32;
-            sample = detector.update(x, blank, setpoint, armed && opts.detection);
-            let truly = time - last_sliding <= FALSE_ALARM_WINDOW;
-            if sample.onset {
-                pending_slip = true;
-                if truly {
-                    acting.detected_at.get_or_insert(time);
-                } else {
-                    acting.false_alarms += 1;
-                }
-            }
-            for p in &mut passive {
-                if p.det.update(x, blank, setpoint, armed).onset {
-                    if truly {
-                        p.out.detected_at.get_or_insert(time);
-                    } else {
-                        p.out.false_alarms += 1;
-                    }
-                }
-            }
+            burst_film.push(film as f32);
+            burst_blank.push(since_edge < blank_steps);
+            burst_time.push(time);
+            burst_truly.push(time - last_sliding <= FALSE_ALARM_WINDOW);
         }
         if tick(&mut record_phase, record_every) && record {
+            row_patch.push((rows.len(), burst_film.len()));
             rows.push(SlipRow {
                 time,
                 force: r.force,
@@ -515,7 +686,6 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
         }
     }
     let s = *contact.readings();
-    let status = grasp.status();
     let detected = acting.detected_at;
     let summary = SlipSummary {
         scenario: opts.scenario,
@@ -533,9 +703,9 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
         dropped: s.dropped,
         least_holding_force: least.map(|l| l.0),
         load_at_least_hold: least.map(|l| l.1),
-        slip_count: status.slip_count,
-        extra_force: f64::from(status.extra_force.0),
-        final_state: format!("{:?}", status.state),
+        slip_count: last.slip_count,
+        extra_force: f64::from(last.extra_force),
+        final_state: format!("{:?}", last.state),
         roc: passive.into_iter().map(|p| p.out).collect(),
     };
     Ok(SlipRun { summary, rows })

@@ -920,7 +920,8 @@ impl DeviceLoop {
                 self.rig.device.command(Command::Status, &mut NoMeter);
                 Reply::Ack(CommandKind::TelemetryRate)
             }
-            Command::Sample(_) => busy(CommandKind::Sample),
+            // The rig's own plant feeds the device: a client's samples would fight it.
+            Command::Sample(_) | Command::Burst(_) => busy(cmd.kind()),
             Command::Status => {
                 self.rig.device.command(Command::Status, &mut NoMeter);
                 Reply::Status(self.status())
