@@ -1,8 +1,9 @@
 //! The image's static budgets, read from the ELF with the Arm binutils: section sizes
 //! (`arm-none-eabi-size -A`) and the update path's call graph (`arm-none-eabi-objdump -d -C`).
 //!
-//! The update path starts at the two out-of-line entry points the device link keeps for this
-//! (`piezogrip_link::device::force_update`, `…::grasp_update`) and follows every direct branch to
+//! The update path starts at the out-of-line entry points the device link keeps for this
+//! (`piezogrip_link::device::force_update`, `…::grasp_update`, and for the slip detector's burst
+//! `…::detect_burst` and `…::grasp_update_with_slip`) and follows every direct branch to
 //! another symbol (`bl`, `b.w`, `b` to `<name>`); an indirect branch (`blx rN`, `bx rN` other
 //! than `bx lr`) is reported as such, since its target cannot be read from the code.
 
@@ -248,6 +249,9 @@ pub fn update_path(elf: &Path) -> Result<BTreeMap<String, Function>> {
     let roots = [
         "piezogrip_link::device::force_update",
         "piezogrip_link::device::grasp_update",
+        // The slip detector over a burst, and the burst's update with the detector's verdict.
+        "piezogrip_link::device::detect_burst",
+        "piezogrip_link::device::grasp_update_with_slip",
     ];
     for r in roots {
         if !funcs.contains_key(r) {

@@ -25,4 +25,7 @@ mod run;
 
 pub use error::{Error, Result};
 pub use qemu::{Link, Qemu, QemuOptions, default_image};
-pub use run::{Budget, PilOptions, PilRun, PilScenario, first_difference, run_pil, run_sil};
+pub use run::{
+    Budget, INSTRUCTIONS_PER_TICK, PilOptions, PilRun, PilScenario, PilSlipRun, SlipCost,
+    first_difference, run_pil, run_pil_slip, run_sil,
+};

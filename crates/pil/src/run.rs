@@ -604,3 +604,229 @@ pub fn first_difference(a: &Trace, b: &Trace) -> Option<(usize, &'static str)> {
     }
     first
 }
+
+/// The slip detector's measured cost on the image ([`run_pil_slip`]), from the image's SysTick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlipCost {
+    /// The device's figures (ticks).
+    pub measured: piezogrip_link::SlipBudget,
+    /// Whether QEMU counted instructions, so one tick is [`INSTRUCTIONS_PER_TICK`] instructions.
+    pub icount: bool,
+}
+
+impl SlipCost {
+    /// Mean instructions per detector sample: the detector's bracket (one per burst, the SysTick
+    /// reads and the burst's loop included) over the samples it ran, if counted.
+    pub fn instructions_per_detector_sample(&self) -> Option<f64> {
+        let m = &self.measured;
+        (self.icount && m.samples > 0)
+            .then(|| m.detector_ticks as f64 * INSTRUCTIONS_PER_TICK / f64::from(m.samples))
+    }
+
+    /// Mean instructions per control period: the sequencer's update and its detector samples
+    /// (both brackets), if counted.
+    pub fn instructions_per_period(&self) -> Option<f64> {
+        let m = &self.measured;
+        (self.icount && m.bursts > 0).then(|| {
+            (m.detector_ticks + m.update_ticks) as f64 * INSTRUCTIONS_PER_TICK / f64::from(m.bursts)
+        })
+    }
+
+    /// Most instructions in one control period, if counted.
+    pub fn max_instructions_per_period(&self) -> Option<f64> {
+        (self.icount && self.measured.bursts > 0)
+            .then(|| f64::from(self.measured.period_max) * INSTRUCTIONS_PER_TICK)
+    }
+}
+
+/// A slip scenario on the image.
+#[derive(Debug, Clone)]
+pub struct PilSlipRun {
+    /// The run as the simulator's slip runner reports it.
+    pub run: piezogrip_sim::slip::SlipRun,
+    /// Bursts (control samples) exchanged with the emulated processor.
+    pub samples: u64,
+    /// The sequencer's measured cost (its `update` alone).
+    pub budget: Budget,
+    /// The slip detector's measured cost.
+    pub slip: SlipCost,
+    /// The image's controller state, bytes.
+    pub state_bytes: u32,
+    /// Wall time of the run (boot included).
+    pub wall: Duration,
+}
+
+/// The image behind the simulator's slip runner: each control sample a [`Command::Burst`] (the
+/// readings and the film's samples since the last one), the host's commands as link commands.
+struct RemoteSlip {
+    qemu: Qemu,
+    samples: u64,
+}
+
+impl RemoteSlip {
+    /// A command the firmware may refuse (the sequencer's own `Result`/`bool`): `Ok(false)` on a
+    /// refusal.
+    fn try_command(&mut self, cmd: Command) -> Result<bool> {
+        match self.qemu.request(&cmd)? {
+            Reply::Ack(_) => Ok(true),
+            Reply::Error(piezogrip_link::LinkError::Refused { .. }) => Ok(false),
+            Reply::Error(e) => Err(Error::Device(e)),
+            other => Err(Error::Unexpected {
+                got: format!("{other:?}"),
+                to: format!("{:?}", cmd.kind()),
+            }),
+        }
+    }
+
+    fn must(&mut self, cmd: Command) -> Result<()> {
+        match self.qemu.request(&cmd)? {
+            Reply::Ack(_) => Ok(()),
+            Reply::Error(e) => Err(Error::Device(e)),
+            other => Err(Error::Unexpected {
+                got: format!("{other:?}"),
+                to: format!("{:?}", cmd.kind()),
+            }),
+        }
+    }
+}
+
+impl piezogrip_sim::slip::SlipFirmware for RemoteSlip {
+    type Error = Error;
+    fn lift(&mut self) -> Result<bool> {
+        self.try_command(Command::Lift)
+    }
+    fn place(&mut self) -> Result<()> {
+        self.try_command(Command::Place).map(|_| ())
+    }
+    fn release(&mut self) -> Result<()> {
+        self.try_command(Command::Release).map(|_| ())
+    }
+    fn start(&mut self, target: f32) -> Result<()> {
+        // Not idle (the runner's steps come while lifted): the device only retargets.
+        self.try_command(Command::Grasp {
+            force: target,
+            approach_duty: piezogrip_firmware::GraspConfig::default().approach_duty,
+        })
+        .map(|_| ())
+    }
+    fn control(
+        &mut self,
+        r: piezogrip_firmware::SensorReadings,
+        film: &[f32],
+        blank: &[bool],
+        samples: &mut [piezogrip_firmware::SlipSample],
+    ) -> Result<piezogrip_sim::slip::SlipControl> {
+        let sample = Sample {
+            strain_gauge: r.strain_gauge.0,
+            pvdf: r.pvdf.map(|v| v.0),
+            now_us: r.now_us,
+        };
+        let burst = piezogrip_link::Burst::new(sample, film, blank).ok_or_else(|| {
+            Error::InvalidOption {
+                parameter: "slip.sample_period",
+                value: film.len() as f64,
+                expected: format!(
+                    "at most {} detector samples per control sample",
+                    piezogrip_link::MAX_BURST
+                ),
+            }
+        })?;
+        self.samples += 1;
+        match self.qemu.request(&Command::Burst(burst))? {
+            Reply::SlipDrive(o) => {
+                for (j, s) in samples.iter_mut().enumerate() {
+                    s.onset = (o.onsets >> j) & 1 != 0;
+                }
+                let phase = o.drive.phase.ok_or_else(|| Error::Unexpected {
+                    got: "a drive without the grasp phase".into(),
+                    to: "Burst".into(),
+                })?;
+                Ok(piezogrip_sim::slip::SlipControl {
+                    duty: o.drive.duty,
+                    direction: if o.drive.close {
+                        Direction::Close
+                    } else {
+                        Direction::Open
+                    },
+                    setpoint: o.setpoint,
+                    holding: o.holding,
+                    slip_count: o.slip_count,
+                    extra_force: o.extra_force,
+                    state: phase.into(),
+                })
+            }
+            Reply::Error(e) => Err(Error::Device(e)),
+            other => Err(Error::Unexpected {
+                got: format!("{other:?}"),
+                to: "Burst".into(),
+            }),
+        }
+    }
+}
+
+/// Runs a slip scenario (`lift` or `pull`, [`piezogrip_sim::slip::SlipOptions`]) through the
+/// simulator's slip runner with the grasp sequencer and slip detector on the emulated processor:
+/// the plant, the friction contact and the film's shear model on the host at the plant's step,
+/// the film's samples at the detector's rate (10 kHz by default) sent with each control sample
+/// as a `Burst`. Recorded rows are not available (the image reports each sample's onset, not
+/// its energy). [`piezogrip_sim::slip::run_slip`] is the reference.
+pub fn run_pil_slip(
+    apparatus: &Apparatus,
+    opts: &piezogrip_sim::slip::SlipOptions,
+    q: &QemuOptions,
+) -> Result<PilSlipRun> {
+    let start = Instant::now();
+    let (run, mut fw) = piezogrip_sim::slip::run_slip_with(apparatus, opts, false, |config| {
+        let mut qemu = Qemu::boot(q)?;
+        configure(&mut qemu, Mode::Grasp, &config.controller)?;
+        let mut fw = RemoteSlip { qemu, samples: 0 };
+        fw.must(Command::ConfigureSlip(
+            piezogrip_link::SlipSetup::from_configs(opts.detection, &opts.detector, &config.reflex),
+        ))?;
+        fw.must(Command::Grasp {
+            force: opts.grip as f32,
+            approach_duty: config.approach_duty,
+        })?;
+        Ok(fw)
+    })?;
+    let budget = match fw.qemu.request(&Command::Budget)? {
+        Reply::Budget {
+            updates,
+            ticks,
+            min,
+            max,
+        } => Budget {
+            updates,
+            ticks,
+            min,
+            max,
+            icount: q.icount,
+        },
+        other => {
+            return Err(Error::Unexpected {
+                got: format!("{other:?}"),
+                to: "Budget".into(),
+            });
+        }
+    };
+    let measured = match fw.qemu.request(&Command::SlipBudget)? {
+        Reply::SlipBudget(b) => b,
+        other => {
+            return Err(Error::Unexpected {
+                got: format!("{other:?}"),
+                to: "SlipBudget".into(),
+            });
+        }
+    };
+    Ok(PilSlipRun {
+        run,
+        samples: fw.samples,
+        budget,
+        slip: SlipCost {
+            measured,
+            icount: q.icount,
+        },
+        state_bytes: fw.qemu.state_bytes,
+        wall: start.elapsed(),
+    })
+}

@@ -15,9 +15,11 @@
 
 use piezogrip_pil::budget::{is_library_routine, sizes, update_path};
 use piezogrip_pil::{
-    PilOptions, PilScenario, QemuOptions, default_image, first_difference, run_pil, run_sil,
+    PilOptions, PilScenario, QemuOptions, default_image, first_difference, run_pil, run_pil_slip,
+    run_sil,
 };
 use piezogrip_plant::Apparatus;
+use piezogrip_sim::slip::{SlipOptions, run_slip};
 
 fn check_identity(scenario: PilScenario, rate: f64, t_end: Option<f64>) {
     let app = Apparatus::rhino_xr1();
@@ -157,6 +159,9 @@ pil_test!(update_path_calls_no_soft_float_or_libm_routine, {
         assert_eq!(f.indirect, 0, "{name} has an indirect branch");
     }
     assert!(path.contains_key("piezogrip_link::device::force_update"));
+    // The slip detector's path (issue 15) and the burst's update are on it too.
+    assert!(path.contains_key("piezogrip_link::device::detect_burst"));
+    assert!(path.contains_key("piezogrip_link::device::grasp_update_with_slip"));
     // Cycle estimate (method in `budget::cycle_bound`): the force path is one function; the
     // grasp path is `grasp_update` plus the controller's `step`. One pass through every
     // instruction of the path bounds one update's cycles while no loop iterates (the measured
@@ -164,7 +169,14 @@ pil_test!(update_path_calls_no_soft_float_or_libm_routine, {
     let force = &path["piezogrip_link::device::force_update"];
     let grasp: u64 = path
         .iter()
-        .filter(|(k, _)| k.as_str() != "piezogrip_link::device::force_update")
+        .filter(|(k, _)| {
+            !matches!(
+                k.as_str(),
+                "piezogrip_link::device::force_update"
+                    | "piezogrip_link::device::detect_burst"
+                    | "piezogrip_link::device::grasp_update_with_slip"
+            )
+        })
         .map(|(_, f)| f.cycles)
         .sum();
     for (what, c) in [("force", force.cycles), ("grasp", grasp)] {
@@ -174,6 +186,135 @@ pil_test!(update_path_calls_no_soft_float_or_libm_routine, {
         assert!(us < 20.0, "{what}: {us} µs");
     }
 });
+
+/// The lift of issue 15 on the image: 300 g at μ_s 0.88 gripped at 1.2 N (below the 1.67 N the
+/// weight needs at that friction: it slips as the weight transfers), the shear model producing
+/// the film at the plant's step, the detector at 10 kHz (band 1–4 kHz), the controller at
+/// 1 kHz.
+fn slip_lift(detection: bool) -> SlipOptions {
+    SlipOptions::lift(0.3, 0.88, 1.2, detection, 7)
+}
+
+pil_test!(
+    lift_with_the_slip_detector_on_the_image_is_identical_and_keeps_the_object,
+    {
+        let app = Apparatus::rhino_xr1();
+        let o = slip_lift(true);
+        let pil = run_pil_slip(&app, &o, &QemuOptions::default()).unwrap();
+        let sil = run_slip(&app, &o, false).unwrap();
+        // The same firmware source on both sides, f32 on both, the detector's coefficients from
+        // the same expf bits (`expf_agrees_on_the_firmware_coefficients`): every field must agree,
+        // the f64 times and forces of the ground truth included.
+        assert_eq!(
+            format!("{:?}", pil.run.summary),
+            format!("{:?}", sil.summary),
+            "the image and the host disagree"
+        );
+        assert_eq!(pil.run.summary, sil.summary);
+        let s = &pil.run.summary;
+        eprintln!(
+            "lift on the image: {s:?} ({} bursts, {:?} wall)",
+            pil.samples, pil.wall
+        );
+        // The slip is detected (a true detection, no false alarm) and the reflex keeps the object
+        // ...
+        let det = s.detector.unwrap();
+        assert!(
+            det.detected_at.is_some() && det.false_alarms == 0,
+            "{det:?}"
+        );
+        assert!(s.incipient_onset.is_some(), "the scenario must slip");
+        assert!(s.slip_count >= 1 && s.extra_force > 0.0, "{s:?}");
+        assert!(!s.dropped, "the object was dropped");
+        // ... which without the detector is dropped (so the reflex is what kept it).
+        let off = run_slip(&app, &slip_lift(false), false).unwrap().summary;
+        assert!(
+            off.dropped,
+            "without detection the lift must drop the object: {off:?}"
+        );
+        // One burst per control sample: t_end × 1 kHz of them.
+        assert_eq!(pil.samples, (o.t_end * 1000.0).round() as u64);
+    }
+);
+
+/// The detector's budget on the image, counted under QEMU `-icount shift=0` as the update's is
+/// (SysTick, 40 instructions a tick; the bracket's SysTick reads included, one bracket per
+/// burst of 10 samples).
+///
+/// The band (1–4 kHz: above the force loop and the PWM's first harmonics, below the film's
+/// 6.8 kHz mode) needs the 10 kHz rate (Nyquist 5 kHz above the band's top). At 10 kHz a
+/// 168 MHz Cortex-M4F has 16 800 cycles per detector sample; as the update must fit in a tenth
+/// of the 5 kHz period, the detector's cycle bound by `budget::cycle_bound` (the TRM timings,
+/// one pass through every instruction of its path: a bound on one sample while no loop in it
+/// runs beyond the burst's) may take [`DETECTOR_SHARE`] of them. Measured, the detector may
+/// take [`DETECTOR_INSTRUCTIONS`] instructions per sample (≈ 106 measured; the headroom issue
+/// 12 gave the update, 320 over the study's ≈ 256). A control period (the sequencer's update +
+/// its 10 detector samples) is held to 320 + 10 × [`DETECTOR_INSTRUCTIONS`].
+const DETECTOR_INSTRUCTIONS: f64 = 128.0;
+/// Share of the core at 10 kHz the detector's cycle bound may take.
+const DETECTOR_SHARE: f64 = 0.1;
+
+pil_test!(
+    slip_detector_within_its_budget_per_sample_and_per_control_period,
+    {
+        let app = Apparatus::rhino_xr1();
+        let o = SlipOptions {
+            t_end: 0.8,
+            ..slip_lift(true)
+        };
+        let q = QemuOptions {
+            icount: true,
+            ..QemuOptions::default()
+        };
+        let run = run_pil_slip(&app, &o, &q).unwrap();
+        // The run reached the slip and the reflex (so the onset path ran too).
+        assert!(run.run.summary.slip_count >= 1, "{:?}", run.run.summary);
+        let m = run.slip.measured;
+        assert_eq!(m.samples, 10 * m.bursts, "{m:?}");
+        assert!(m.bursts >= 790, "{m:?}");
+        let per_sample = run.slip.instructions_per_detector_sample().unwrap();
+        let per_period = run.slip.instructions_per_period().unwrap();
+        let worst = run.slip.max_instructions_per_period().unwrap();
+        let update = run.budget.instructions_per_update().unwrap();
+        eprintln!(
+            "slip detector: {per_sample:.1} instructions per detector sample, {per_period:.1} per \
+         control period (update + 10 detector samples; worst {worst:.0}), update alone \
+         {update:.1} ({m:?}, {:?})",
+            run.budget
+        );
+        // Below ~20 the meter would be measuring nothing: the detector's update is ~80 static
+        // instructions of floating point.
+        assert!(
+            (20.0..=DETECTOR_INSTRUCTIONS).contains(&per_sample),
+            "{per_sample}"
+        );
+        // The update alone is reported, not held to 320 here: in a lift the sequencer regulates
+        // (ForceControl, Lift: the integral path) on almost every sample, ≈ 332 instructions,
+        // where the grasp scenario's 320-gated mean includes its cheaper Approach and Hold
+        // samples.
+        assert!(update >= 100.0, "{update}");
+        assert!(
+            per_period <= 320.0 + 10.0 * DETECTOR_INSTRUCTIONS,
+            "{per_period} per control period"
+        );
+        // The cycle estimate of the detector's path (its out-of-line entry, `detect_burst`: the
+        // detector inlined) per sample, against its share of the core at 10 kHz.
+        let path = update_path(&default_image()).unwrap();
+        let det = &path["piezogrip_link::device::detect_burst"];
+        let cycles_at_10khz = 168e6 / 10e3;
+        eprintln!(
+            "detect_burst: {} instructions, ≤ {} cycles per pass, {:.2} % of 168 MHz at 10 kHz",
+            det.instructions,
+            det.cycles,
+            100.0 * det.cycles as f64 / cycles_at_10khz
+        );
+        assert!(
+            (det.cycles as f64) <= DETECTOR_SHARE * cycles_at_10khz,
+            "{} cycles",
+            det.cycles
+        );
+    }
+);
 
 #[test]
 fn a_missing_image_or_qemu_is_named_with_what_to_install() {
@@ -285,4 +426,14 @@ fn expf_agrees_on_the_firmware_coefficients() {
             assert_eq!(x.exp().to_bits(), libm::expf(x).to_bits(), "expf({x})");
         }
     }
+    // The slip detector's (`SlipDetector::try_new`, default configuration at 10 kHz): the
+    // band's two first-order sections, −2π·f·T, the energy and baseline smoothing, −T/τ; and
+    // the quiet period's sample count, ⌈0.03 s / T⌉.
+    let t = 1e-4f32;
+    let tau = core::f32::consts::TAU;
+    for x in [-tau * 1000.0 * t, -tau * 4000.0 * t, -t / 2e-3, -t / 0.2] {
+        assert_eq!(x.exp().to_bits(), libm::expf(x).to_bits(), "expf({x})");
+    }
+    let q = 0.03f32 / t;
+    assert_eq!(q.ceil().to_bits(), libm::ceilf(q).to_bits());
 }

@@ -21,7 +21,15 @@
 //! dropped. Passive extra detectors at other thresholds ([`SlipOptions::roc_thresholds`]) see
 //! the same signal without acting, for the threshold's ROC.
 //!
-//! Entry points: [`run_slip`] (one run), [`run_batch`] (many, in parallel, in order).
+//! The firmware is behind [`SlipFirmware`]: [`InProcess`] calls the firmware's [`SlipGrasp`] (the
+//! per-sample glue the device link shares) directly; the PIL crate puts the Cortex-M4F image
+//! behind it. The runner collects the detector's samples of each control period and hands them
+//! over with the next control sample, as the link's `Burst` carries them; run in-process this
+//! gives the same results as running the detector interleaved, since between two control
+//! samples the sequencer's state the detector reads does not change.
+//!
+//! Entry points: [`run_slip`] (one run), [`run_batch`] (many, in parallel, in order),
+//! [`run_slip_with`] (one run on another firmware).
 
 use crate::controller::firmware_drive;
 use crate::error::{Error, Result};
@@ -272,14 +280,16 @@ fn bad(parameter: &'static str, value: f64, allowed: &str) -> Error {
 /// [`SlipFirmware::control`] with that sample's readings and the film's samples since the last
 /// control sample (the detector's rate, blanked where they follow a bridge edge).
 pub trait SlipFirmware {
+    /// What can go wrong on the way to it (the run's own errors convert into it).
+    type Error: From<Error>;
     /// Lift (`Grasp::lift`): whether the sequencer entered Lift.
-    fn lift(&mut self) -> Result<bool>;
+    fn lift(&mut self) -> core::result::Result<bool, Self::Error>;
     /// Put down (`Grasp::place`).
-    fn place(&mut self) -> Result<()>;
+    fn place(&mut self) -> core::result::Result<(), Self::Error>;
     /// Release (`Grasp::release`); a refusal by the firmware is not an error here.
-    fn release(&mut self) -> Result<()>;
+    fn release(&mut self) -> core::result::Result<(), Self::Error>;
     /// A new force target, N (`Grasp::start`); a refusal by the firmware is not an error here.
-    fn start(&mut self, target: f32) -> Result<()>;
+    fn start(&mut self, target: f32) -> core::result::Result<(), Self::Error>;
     /// One control sample: the detector over `film` (V, with `blank`), then the sequencer on
     /// `readings` with the verdict (`SlipGrasp`). `samples[j]` receives what detector sample `j`
     /// computed, as far as the firmware reports it (at least `onset`).
@@ -289,7 +299,7 @@ pub trait SlipFirmware {
         film: &[f32],
         blank: &[bool],
         samples: &mut [SlipSample],
-    ) -> Result<SlipControl>;
+    ) -> core::result::Result<SlipControl, Self::Error>;
 }
 
 /// What one control sample of a [`SlipFirmware`] returned.
@@ -332,6 +342,7 @@ impl InProcess {
 }
 
 impl SlipFirmware for InProcess {
+    type Error = Error;
     fn lift(&mut self) -> Result<bool> {
         Ok(self.fw.grasp.lift())
     }
@@ -387,24 +398,28 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
     run_slip_with(apparatus, opts, record, |config| {
         InProcess::new(config, opts)
     })
+    .map(|r| r.0)
 }
 
 /// Runs one slip scenario with the firmware `build` makes from the sequencer's configuration
 /// (called once the options are checked). The detector's samples of a control period are run at
 /// the next control sample (as a burst, the way the device link carries them), before the
 /// sequencer's update; the film's samples after the last control sample are not run (no control
-/// sample follows them).
+/// sample follows them). Returns the run and the firmware (to read its costs, say).
 pub fn run_slip_with<F: SlipFirmware>(
     apparatus: &Apparatus,
     opts: &SlipOptions,
     record: bool,
-    build: impl FnOnce(GraspConfig) -> Result<F>,
-) -> Result<SlipRun> {
+    build: impl FnOnce(GraspConfig) -> core::result::Result<F, F::Error>,
+) -> core::result::Result<(SlipRun, F), F::Error> {
+    fn up<E: From<Error>>(e: impl Into<Error>) -> E {
+        E::from(e.into())
+    }
     let mut app = apparatus.clone();
     app.slip.mass = opts.mass;
     app.slip.static_friction = opts.static_friction;
     app.slip.kinetic_friction = opts.kinetic_friction;
-    app.validate()?;
+    app.validate().map_err(up)?;
     for (name, v) in [
         ("lift_at", opts.lift_at),
         ("load_time", opts.load_time),
@@ -412,21 +427,21 @@ pub fn run_slip_with<F: SlipFirmware>(
         ("blank_time", opts.blank_time),
     ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(bad(name, v, ">= 0 s"));
+            return Err(up(bad(name, v, ">= 0 s")));
         }
     }
     if !(opts.t_end.is_finite() && opts.t_end > 0.0 && opts.t_end <= 3600.0) {
-        return Err(bad("t_end", opts.t_end, "in (0, 3600] s"));
+        return Err(up(bad("t_end", opts.t_end, "in (0, 3600] s")));
     }
     if !(opts.lift_acceleration.is_finite() && opts.lift_acceleration.abs() <= 100.0) {
-        return Err(bad(
+        return Err(up(bad(
             "lift_acceleration",
             opts.lift_acceleration,
             "in [-100, 100] m/s²",
-        ));
+        )));
     }
     if opts.place_at.is_nan() {
-        return Err(bad("place_at", opts.place_at, "a time, s, or infinity"));
+        return Err(up(bad("place_at", opts.place_at, "a time, s, or infinity")));
     }
     let dt = app.simulation.dt;
     let periods = |t: f64, name: &'static str| -> Result<u64> {
@@ -437,11 +452,13 @@ pub fn run_slip_with<F: SlipFirmware>(
             Err(bad(name, t, "a whole multiple of simulation.dt"))
         }
     };
-    let ctl_every = periods(f64::from(opts.controller.sample_period.0), "sample_period")?;
+    let ctl_every =
+        periods(f64::from(opts.controller.sample_period.0), "sample_period").map_err(up)?;
     let det_every = periods(
         f64::from(opts.detector.sample_period.0),
         "slip.sample_period",
-    )?;
+    )
+    .map_err(up)?;
     let config = grasp_config(opts);
     let fw = |e: piezogrip_firmware::Error| Error::Firmware(e);
     let mut passive = Vec::with_capacity(opts.roc_thresholds.len());
@@ -450,7 +467,8 @@ pub fn run_slip_with<F: SlipFirmware>(
             threshold: th,
             ..opts.detector
         })
-        .map_err(fw)?;
+        .map_err(fw)
+        .map_err(up)?;
         passive.push(Passive {
             det,
             out: DetectorOutcome {
@@ -461,9 +479,10 @@ pub fn run_slip_with<F: SlipFirmware>(
         });
     }
     let mut firmware = build(config)?;
-    let mut plant = Plant::new(&app, Initial::Open { gap: opts.gap }, opts.seed)?;
-    let mut contact = SlipContact::new(&app.slip, opts.pull.clone(), opts.seed)?;
-    let mut shear = ShearFilm::new(&app.pvdf, &app.shear, &app.simulation, opts.seed)?;
+    let mut plant = Plant::new(&app, Initial::Open { gap: opts.gap }, opts.seed).map_err(up)?;
+    let mut contact = SlipContact::new(&app.slip, opts.pull.clone(), opts.seed).map_err(up)?;
+    let mut shear =
+        ShearFilm::new(&app.pvdf, &app.shear, &app.simulation, opts.seed).map_err(up)?;
     let rail = app.electronics.op_amp_rail;
     let full_scale = app.power.full_scale;
     let steps = (opts.t_end / dt).round() as u64;
@@ -616,10 +635,10 @@ pub fn run_slip_with<F: SlipFirmware>(
         }
         plant.step_ref(drive);
         if !plant.is_sane() {
-            return Err(Error::Diverged {
+            return Err(up(Error::Diverged {
                 time: plant.last_readings().time,
                 state: plant.state_summary(),
-            });
+            }));
         }
         let r = plant.last_readings();
         let time = r.time;
@@ -708,7 +727,7 @@ pub fn run_slip_with<F: SlipFirmware>(
         final_state: format!("{:?}", last.state),
         roc: passive.into_iter().map(|p| p.out).collect(),
     };
-    Ok(SlipRun { summary, rows })
+    Ok((SlipRun { summary, rows }, firmware))
 }
 
 /// The arm's motion at `time`: the weight transfers to the gripper over `load_time` after the
