@@ -57,9 +57,19 @@ fn board_update_path_calls_no_soft_float_or_libm_routine() {
         assert_eq!(f.indirect, 0, "{name} has an indirect branch");
     }
     let force = &path["piezogrip_link::device::force_update"];
+    // The burst's entries (`detect_burst`, `grasp_update_with_slip`) are linked but refused on
+    // the board (its film comes from its own ADC, not a host's burst): checked above for
+    // library calls, left out of the grasp update's cycle bound.
     let grasp: u64 = path
         .iter()
-        .filter(|(k, _)| k.as_str() != "piezogrip_link::device::force_update")
+        .filter(|(k, _)| {
+            !matches!(
+                k.as_str(),
+                "piezogrip_link::device::force_update"
+                    | "piezogrip_link::device::detect_burst"
+                    | "piezogrip_link::device::grasp_update_with_slip"
+            )
+        })
         .map(|(_, f)| f.cycles)
         .sum();
     for (what, c) in [("force", force.cycles), ("grasp", grasp)] {
