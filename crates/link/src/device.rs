@@ -481,21 +481,19 @@ impl Device {
         self.last_reading = Some(s.strain_gauge);
         self.last_force = out.force;
         self.samples = self.samples.wrapping_add(1);
-        let telemetry = (self.telemetry_every > 0
-            && self.samples.is_multiple_of(u32::from(self.telemetry_every)))
-        .then(|| {
-            Reply::Telemetry(Telemetry {
-                now_us: s.now_us,
-                force: out.force,
-                rate: out.rate,
-                duty: out.duty.get(),
-                close: drive.close,
-                phase,
-                fault: drive.fault,
-                faults_seen: self.faults_seen(),
+        (self.telemetry_every > 0 && self.samples.is_multiple_of(u32::from(self.telemetry_every)))
+            .then(|| {
+                Reply::Telemetry(Telemetry {
+                    now_us: s.now_us,
+                    force: out.force,
+                    rate: out.rate,
+                    duty: out.duty.get(),
+                    close: drive.close,
+                    phase,
+                    fault: drive.fault,
+                    faults_seen: self.faults_seen(),
+                })
             })
-        });
-        telemetry
     }
 
     fn account(&mut self, d: u32) {
