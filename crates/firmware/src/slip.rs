@@ -571,4 +571,70 @@ mod tests {
         assert_eq!(r.raise(20.0, 25.0), 25.0);
         assert!(ReflexConfig { factor: 0.5, ..r }.validate().is_err());
     }
+
+    #[test]
+    fn the_glue_watches_the_last_updates_state_and_passes_the_verdict_on() {
+        use crate::{ControllerConfig, GraspConfig, SensorReadings};
+        use piezogrip_units::Volts;
+        let config = GraspConfig {
+            controller: ControllerConfig::thesis_test1(),
+            ..GraspConfig::default()
+        };
+        let gauge = config.controller.gauge;
+        let mut g = Grasp::try_new(config).unwrap();
+        g.start(Newtons(1.0)).unwrap();
+        let mut sg = SlipGrasp::new(g, det(), true);
+        // Open/approach: the detector is not armed.
+        assert!(!sg.detector.holding());
+        let reading = |f: f32, k: u64| {
+            SensorReadings::new(
+                Volts(gauge.bias.0 + gauge.sensitivity * f),
+                Some(Volts(0.0)),
+                k * 1000,
+            )
+        };
+        let mut k = 0;
+        while sg.grasp.state() != GraspState::ForceControl && k < 50 {
+            sg.update(reading(1.0, k));
+            k += 1;
+        }
+        assert_eq!(sg.grasp.state(), GraspState::ForceControl);
+        assert!(sg.detector.holding());
+        assert_eq!(
+            sg.detector.setpoint(),
+            sg.grasp.controller().setpoint_target().0
+        );
+        // A host command between two updates changes the sequencer at once, but the detector
+        // keeps watching what the last update left until the next one.
+        let before = sg.detector.setpoint();
+        sg.grasp.start(Newtons(2.0)).unwrap();
+        assert_eq!(sg.detector.setpoint(), before);
+        assert!(sg.grasp.lift());
+        sg.update(reading(2.0, k));
+        k += 1;
+        assert_eq!(
+            sg.detector.setpoint(),
+            sg.grasp.controller().setpoint_target().0
+        );
+        // 50 ms of quiet film passes the quiet period; then a loud 2 kHz ring: one onset,
+        // latched until the next update, which counts it in Lift and raises the target by the
+        // reflex's defaults: 2 N × 1.8 + 0.5 N.
+        for j in 0..500u32 {
+            let x = 1e-5 * ((j * 7919 % 101) as f32 / 101.0 - 0.5);
+            assert!(!sg.detector.detect(x, false).onset);
+        }
+        let mut onset = false;
+        for j in 0..200u32 {
+            let x = 2e-3 * (core::f32::consts::TAU * 2000.0 * j as f32 * 1e-4).sin();
+            onset |= sg.detector.detect(x, false).onset;
+        }
+        assert!(onset, "the ring was not detected");
+        assert_eq!(sg.grasp.status().slip_count, 0);
+        sg.update(reading(2.0, k));
+        let st = sg.grasp.status();
+        assert_eq!(st.slip_count, 1);
+        assert_eq!(st.extra_force.0, 2.0 * 1.8 + 0.5 - 2.0);
+        // The verdict was consumed.
+        assert!(!sg.detector.take_slip());
+    }
 }

@@ -12,7 +12,9 @@
 //! The host sends [`Command`]s; the device answers each with one [`Reply`] (and, at the telemetry
 //! rate, a [`Reply::Telemetry`] after a sample). In processor-in-the-loop mode the host sends a
 //! [`Command::Sample`] every sample period — the sensor readings — and the device answers with
-//! [`Reply::Drive`], the duty and direction for the plant. [`Device`] is the device side: it owns
+//! [`Reply::Drive`], the duty and direction for the plant; with the slip detector, a
+//! [`Command::Burst`] instead — the control sample and the film's samples since the last one at
+//! the detector's rate — answered by [`Reply::SlipDrive`]. [`Device`] is the device side: it owns
 //! the firmware's [`ForceController`](piezogrip_firmware::ForceController) or
 //! [`Grasp`](piezogrip_firmware::Grasp) and dispatches commands onto it; the Cortex-M4F image
 //! feeds it bytes from its UART, a host-side virtual gripper can do the same.

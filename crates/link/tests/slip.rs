@@ -327,3 +327,52 @@ fn the_device_with_the_detector_keeps_within_the_images_state_budget() {
     let n = core::mem::size_of::<Device>();
     assert!(n <= 1024, "{n} bytes");
 }
+
+#[test]
+fn the_appended_variants_leave_the_earlier_indices_as_they_were() {
+    // postcard writes an enum's variant index first (a varint; one byte below 128). The indices
+    // before the slip messages were appended: Command 0–13 (Configure … Stop), Reply 0–7
+    // (Ready … Status), Refusal 0–4 (NotConfigured … Invalid).
+    let index = |bytes: &[u8]| bytes[0];
+    let mut buf = [0u8; 96];
+    let cmd = |c: &Command, buf: &mut [u8; 96]| index(postcard::to_slice(c, buf).unwrap());
+    assert_eq!(cmd(&Command::Release, &mut buf), 2);
+    assert_eq!(cmd(&Command::Budget, &mut buf), 10);
+    assert_eq!(cmd(&Command::Stop, &mut buf), 13);
+    assert_eq!(
+        cmd(&Command::ConfigureSlip(SlipSetup::default()), &mut buf),
+        14
+    );
+    assert_eq!(cmd(&Command::Lift, &mut buf), 15);
+    assert_eq!(cmd(&Command::Place, &mut buf), 16);
+    assert_eq!(cmd(&burst(&setup(Mode::Grasp), 0.0, 0, &[]), &mut buf), 17);
+    assert_eq!(cmd(&Command::SlipBudget, &mut buf), 18);
+    let reply = |r: &Reply, buf: &mut [u8; 96]| index(postcard::to_slice(r, buf).unwrap());
+    assert_eq!(reply(&Reply::Halted, &mut buf), 5);
+    assert_eq!(reply(&Reply::SlipBudget(Default::default()), &mut buf), 9);
+    let refusal = |r: &Refusal, buf: &mut [u8; 96]| index(postcard::to_slice(r, buf).unwrap());
+    assert_eq!(refusal(&Refusal::Invalid(3), &mut buf), 4);
+    assert_eq!(
+        refusal(
+            &Refusal::BurstCount {
+                got: 1,
+                expected: 10
+            },
+            &mut buf
+        ),
+        5
+    );
+    // The largest burst and the slip setup fit one frame.
+    let worst = Command::Burst(Burst {
+        sample: Sample {
+            strain_gauge: f32::NAN,
+            pvdf: Some(f32::NAN),
+            now_us: u64::MAX,
+        },
+        count: u8::MAX,
+        film: [f32::NAN; MAX_BURST],
+        blank: u16::MAX,
+    });
+    let mut out = [0u8; piezogrip_link::MAX_ENCODED];
+    assert!(piezogrip_link::encode(&worst, &mut out).is_ok());
+}
