@@ -4,9 +4,12 @@
 //! the device link ([`piezogrip_link::Device`]) on UART0. The sample clock is the host's: in
 //! processor-in-the-loop mode every `Sample` frame is one control period (the host sends them at
 //! the configured sample rate of the simulated apparatus, in lock step), and the reply carries the
-//! duty and direction for the plant. SysTick, clocked by the core, brackets each `update`; under
-//! QEMU `-icount shift=0` one tick is 40 instructions (25 MHz SYSCLK against 1 ns per
-//! instruction), which is how the instruction budget is measured.
+//! duty and direction for the plant. In grasp mode a `Burst` frame carries the control sample
+//! and the film's samples since the last one at the slip detector's rate (10 kHz, ten per 1 kHz
+//! sample): the device runs them through the detector, then the sequencer with its verdict.
+//! SysTick, clocked by the core, brackets each `update` and, separately, each burst's detector
+//! samples; under QEMU `-icount shift=0` one tick is 40 instructions (25 MHz SYSCLK against 1 ns
+//! per instruction), which is how the instruction budgets are measured.
 //!
 //! The panic handler stops the motor: it sends `Reply::Halted` (the emulated board's "motor" is
 //! the host's plant, which then applies duty 0) and parks the core.
