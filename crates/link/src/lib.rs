@@ -12,7 +12,9 @@
 //! The host sends [`Command`]s; the device answers each with one [`Reply`] (and, at the telemetry
 //! rate, a [`Reply::Telemetry`] after a sample). In processor-in-the-loop mode the host sends a
 //! [`Command::Sample`] every sample period — the sensor readings — and the device answers with
-//! [`Reply::Drive`], the duty and direction for the plant. [`Device`] is the device side: it owns
+//! [`Reply::Drive`], the duty and direction for the plant; with the slip detector, a
+//! [`Command::Burst`] instead — the control sample and the film's samples since the last one at
+//! the detector's rate — answered by [`Reply::SlipDrive`]. [`Device`] is the device side: it owns
 //! the firmware's [`ForceController`](piezogrip_firmware::ForceController) or
 //! [`Grasp`](piezogrip_firmware::Grasp) and dispatches commands onto it; the Cortex-M4F image
 //! feeds it bytes from its UART, a host-side virtual gripper can do the same.
@@ -32,10 +34,13 @@ pub mod message;
 pub use device::{Device, Meter, NoMeter};
 pub use frame::{Decoder, MAX_ENCODED, MAX_FRAME, encode};
 pub use message::{
-    Command, CommandKind, DeviceStatus, DriveOut, GraspPhase, LawCode, LinkError, Mode, Refusal,
-    Reply, Sample, Setup, Telemetry,
+    Burst, Command, CommandKind, DeviceStatus, DriveOut, GraspPhase, LawCode, LinkError, MAX_BURST,
+    Mode, Refusal, Reply, Sample, Setup, SlipBudget, SlipDriveOut, SlipSetup, Telemetry,
 };
 
 /// The protocol version carried in every frame's first byte. A frame with another version is
-/// answered with [`LinkError::UnknownVersion`].
+/// answered with [`LinkError::UnknownVersion`]. Appending a variant (a command, reply, refusal
+/// or command kind) keeps every earlier frame decoding the same, so it leaves the version as it
+/// is (the watchdog, status and stop commands, and the slip detector's burst, configuration,
+/// lift, place and budget messages were appended); changing or reordering one bumps it.
 pub const VERSION: u8 = 1;

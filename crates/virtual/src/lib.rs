@@ -1024,7 +1024,8 @@ impl DeviceLoop {
                 self.rig.device.command(Command::Status)?;
                 Ok(Reply::Ack(CommandKind::TelemetryRate))
             }
-            Command::Sample(_) => Ok(busy(CommandKind::Sample)),
+            // The rig's own plant feeds the device: a client's samples would fight it.
+            Command::Sample(_) | Command::Burst(_) => Ok(busy(cmd.kind())),
             Command::Status => {
                 self.rig.device.command(Command::Status)?;
                 Ok(Reply::Status(self.status()))
