@@ -307,3 +307,79 @@ fn tune_writes_gains_back_and_guards_hand_edits() {
             .contains("gain = 333.0")
     );
 }
+
+/// The sequencer's tolerances and integral action (`[controller.grasp]`'s tolerance_fraction,
+/// integral_gain, integral_zone, integral_limit, hold_fraction) reach the firmware's
+/// `GraspConfig`: values edited in the file come out of `firmware-config` in every format; a
+/// value outside the firmware's range is exit 2 naming the field at its line and column (found
+/// here by searching the edited text, not from the tool).
+#[test]
+fn grasp_tolerances_and_integral_reach_the_firmware_config() {
+    let d = tempfile::tempdir().unwrap();
+    let p = init(d.path());
+    let g = p.to_str().unwrap();
+    let edits = [
+        ("tolerance_fraction = 0.01", "tolerance_fraction = 0.02"),
+        ("integral_gain = 100.0", "integral_gain = 250.0"),
+        ("integral_zone = 0.3", "integral_zone = 0.4"),
+        ("integral_limit = 3.0", "integral_limit = 2.5"),
+        ("hold_fraction = 0.015", "hold_fraction = 0.03"),
+    ];
+    for (from, to) in edits {
+        edit(&p, from, to);
+    }
+    let j = json(&["--gripper", g, "firmware-config", "--format", "json"]);
+    let grasp = &j["grasp"];
+    assert_eq!(grasp["tolerance_fraction"], 0.02);
+    assert_eq!(grasp["integral_gain"], 250.0);
+    assert_eq!(grasp["integral_zone"], 0.4);
+    assert_eq!(grasp["integral_limit"], 2.5);
+    assert_eq!(grasp["hold_fraction"], 0.03);
+    let o = run(&["--gripper", g, "firmware-config", "--format", "rust"]);
+    assert!(o.status.success());
+    let rust = String::from_utf8(o.stdout).unwrap();
+    for line in [
+        "tolerance_fraction: 0.02,",
+        "integral_gain: 250.0,",
+        "integral_zone: Newtons(0.4),",
+        "integral_limit: Volts(2.5),",
+        "hold_fraction: 0.03,",
+    ] {
+        assert!(rust.contains(line), "missing {line} in\n{rust}");
+    }
+    let o = run(&["--gripper", g, "firmware-config", "--format", "toml"]);
+    let toml = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        toml.contains("integral_gain = 250.0") && toml.contains("hold_fraction = 0.03"),
+        "{toml}"
+    );
+
+    // Out of the firmware's ranges (grasp.rs's GraspConfig::validate): each names its field,
+    // line and column.
+    let good = std::fs::read_to_string(&p).unwrap();
+    let bad = [
+        ("tolerance_fraction = 0.02", "tolerance_fraction = 1.5"),
+        ("integral_gain = 250.0", "integral_gain = -1.0"),
+        ("integral_zone = 0.4", "integral_zone = 0.0"),
+        // Above output.limit = 15 V.
+        ("integral_limit = 2.5", "integral_limit = 16.0"),
+        // Below tolerance_fraction = 0.02.
+        ("hold_fraction = 0.03", "hold_fraction = 0.01"),
+    ];
+    for (from, to) in bad {
+        let text = good.replacen(from, to, 1);
+        std::fs::write(&p, &text).unwrap();
+        let at = text.find(to).unwrap();
+        let line = text[..at].lines().count() + 1;
+        let key = to.split(' ').next().unwrap();
+        let column = to.find('=').unwrap() + 3;
+        let (code, err) = fails(&["--gripper", g, "firmware-config", "--format", "json"]);
+        assert_eq!(code, 2, "{to}: {err}");
+        for n in [
+            format!("controller.grasp.{key}"),
+            format!("line {line}, column {column}"),
+        ] {
+            assert!(err.contains(&n), "{to}: missing {n} in {err}");
+        }
+    }
+}

@@ -120,7 +120,7 @@ pub struct SupervisorSection {
     pub open_samples: u32,
 }
 
-/// `[controller.grasp]` (duties, s, N/s, N).
+/// `[controller.grasp]` (duties, s, N/s, N, fractions, V per N·s, V).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 #[allow(missing_docs)]
@@ -131,9 +131,20 @@ pub struct GraspSection {
     pub contact_force: f64,
     pub contact_blanking: f64,
     pub tolerance: f64,
+    /// Settle when the window's mean force is within this fraction of the target, in (0, 1).
+    pub tolerance_fraction: f64,
     pub settle_time: f64,
+    /// Integral action of ForceControl, V per N·s, >= 0 (0 = none).
+    pub integral_gain: f64,
+    /// The integral integrates within this of the target, N, > 0.
+    pub integral_zone: f64,
+    /// Bound on the integral term, V, in [0, output.limit].
+    pub integral_limit: f64,
     pub force_timeout: f64,
     pub hold_band: f64,
+    /// Hold resumes regulation when the filtered force leaves this fraction of the target, in
+    /// [tolerance_fraction, 1).
+    pub hold_fraction: f64,
     pub release_duty: f64,
     pub release_time: f64,
     pub reflex: ReflexSection,
@@ -252,9 +263,14 @@ impl ControllerSection {
                 contact_force: f(g.contact_force.0),
                 contact_blanking: f(g.contact_blanking.0),
                 tolerance: f(g.tolerance.0),
+                tolerance_fraction: f(g.tolerance_fraction),
                 settle_time: f(g.settle_time.0),
+                integral_gain: f(g.integral_gain),
+                integral_zone: f(g.integral_zone.0),
+                integral_limit: f(g.integral_limit.0),
                 force_timeout: f(g.force_timeout.0),
                 hold_band: f(g.hold_band.0),
+                hold_fraction: f(g.hold_fraction),
                 release_duty: f(g.release_duty),
                 release_time: f(g.release_time.0),
                 reflex: ReflexSection {
@@ -327,9 +343,14 @@ impl ControllerSection {
             contact_force: Newtons(f(g.contact_force)),
             contact_blanking: Seconds(f(g.contact_blanking)),
             tolerance: Newtons(f(g.tolerance)),
+            tolerance_fraction: f(g.tolerance_fraction),
             settle_time: Seconds(f(g.settle_time)),
+            integral_gain: f(g.integral_gain),
+            integral_zone: Newtons(f(g.integral_zone)),
+            integral_limit: Volts(f(g.integral_limit)),
             force_timeout: Seconds(f(g.force_timeout)),
             hold_band: Newtons(f(g.hold_band)),
+            hold_fraction: f(g.hold_fraction),
             release_duty: f(g.release_duty),
             release_time: Seconds(f(g.release_time)),
             reflex: ReflexConfig {
@@ -338,9 +359,6 @@ impl ControllerSection {
                 step: Newtons(f(g.reflex.step)),
                 refractory: Seconds(f(g.reflex.refractory)),
             },
-            // The integral action and the relative tolerances (issue 13) are not in the
-            // gripper file yet: the firmware's defaults.
-            ..GraspConfig::default()
         }
     }
 
@@ -414,9 +432,14 @@ fn firmware_error(
                 "contact_force",
                 "contact_blanking",
                 "tolerance",
+                "tolerance_fraction",
                 "settle_time",
+                "integral_gain",
+                "integral_zone",
+                "integral_limit",
                 "force_timeout",
                 "hold_band",
+                "hold_fraction",
                 "release_duty",
                 "release_time",
             ]

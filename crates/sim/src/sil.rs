@@ -197,6 +197,9 @@ pub struct GraspOptions {
     pub controller: ControllerConfig,
     /// Approach duty, (0, 1].
     pub approach_duty: f32,
+    /// The sequencer's other settings (tolerances, integral action, timeouts, reflex); its
+    /// `controller` and `approach_duty` are replaced by the two fields above.
+    pub sequencer: GraspConfig,
     /// Hold this long before releasing (s); `None` never releases.
     pub release_after: Option<f64>,
     /// Duration (s).
@@ -215,6 +218,7 @@ impl Default for GraspOptions {
                 ..ControllerConfig::thesis_test1()
             },
             approach_duty: GraspConfig::default().approach_duty,
+            sequencer: GraspConfig::default(),
             release_after: Some(0.5),
             t_end: 3.0,
             seed: 0,
@@ -308,7 +312,7 @@ pub fn grasp(apparatus: &Apparatus, opts: &GraspOptions) -> Result<GraspRun> {
     let config = GraspConfig {
         controller: opts.controller,
         approach_duty: opts.approach_duty,
-        ..GraspConfig::default()
+        ..opts.sequencer
     };
     let mut g = Grasp::try_new(config)?;
     g.start(Newtons(opts.target as f32))?;

@@ -89,10 +89,12 @@ fn grasp_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
         ..Default::default()
     };
     opts.controller.law = a.loop_kind.kind();
-    // The gripper file's firmware settings (filters, limits, approach duty) when one is given.
+    // The gripper file's firmware settings (filters, limits, the sequencer's tolerances,
+    // integral action and timeouts) when one is given.
     if let Some((_, fw)) = &a.firmware {
         opts.controller = fw.controller;
         opts.approach_duty = fw.approach_duty;
+        opts.sequencer = **fw;
     }
     opts.controller = opts.controller.at_sample_period(Seconds((1.0 / hz) as f32));
     let (k, l) = a.gains.resolve(a.loop_kind);
