@@ -534,6 +534,10 @@ pub struct FiguresArgs {
     /// The --gripper file's name and apparatus, set before the command runs.
     #[arg(skip)]
     pub gripper: Option<(String, Box<piezogrip_plant::Apparatus>)>,
+    /// The gripper's [controller] K and ℓ (the embedded Rhino XR-1's without a file), set
+    /// before the command runs.
+    #[arg(skip)]
+    pub gains: Option<(f64, f64)>,
 }
 
 /// `report`.
@@ -551,6 +555,10 @@ pub struct ReportArgs {
     /// The --gripper file's name and apparatus, set before the command runs.
     #[arg(skip)]
     pub gripper: Option<(String, Box<piezogrip_plant::Apparatus>)>,
+    /// The gripper's [controller] K and ℓ (the embedded Rhino XR-1's without a file), set
+    /// before the command runs.
+    #[arg(skip)]
+    pub gains: Option<(f64, f64)>,
 }
 
 /// The `--plot FILE.svg|FILE.png` flag.
@@ -903,22 +911,14 @@ pub struct TuneArgs {
     /// The apparatus evaluation.
     #[command(flatten)]
     pub rig: ApparatusModelArgs,
-    /// Range of K searched, FROM:TO.
-    #[arg(
-        long,
-        value_name = "FROM:TO",
-        default_value = "50:1200",
-        allow_hyphen_values = true
-    )]
-    pub gain: String,
-    /// Range of ℓ searched, FROM:TO.
-    #[arg(
-        long,
-        value_name = "FROM:TO",
-        default_value = "0:80",
-        allow_hyphen_values = true
-    )]
-    pub rate_gain: String,
+    /// Range of K searched, FROM:TO. Default: the gripper's box (its [controller] K scaled by
+    /// 1/6..4, as the thesis's 50:1200 is of its K = 300; the dashboard's tuner starts there too).
+    #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
+    pub gain: Option<String>,
+    /// Range of ℓ searched, FROM:TO. Default: the gripper's box (0 to 3.2 × its [controller]
+    /// ℓ, at least 3.2 × K/12: the thesis's 0:80 for ℓ = 25).
+    #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
+    pub rate_gain: Option<String>,
     /// Robust tuning: draw this many plants around the model (Monte Carlo).
     #[arg(long, value_name = "SAMPLES")]
     pub robust: Option<usize>,

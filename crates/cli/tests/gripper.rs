@@ -383,3 +383,47 @@ fn grasp_tolerances_and_integral_reach_the_firmware_config() {
         }
     }
 }
+
+/// `tune --gripper F` without --gain/--rate-gain searches the gripper's box (K = 150, ℓ = 10:
+/// K 25..600, ℓ 0..40, worked by hand from the rule in `GainBox::default_for`: the thesis's
+/// 50..1200, 0..80 is its K = 300, ℓ = 25 scaled by 1/6..4 and 0..3.2, ℓ at least K/12), and says
+/// when the optimum lies on the box's edge; an infeasible tune names the binding constraint in
+/// its message and, with --format json, in a JSON account on stdout (docs/json.md).
+#[test]
+fn tune_searches_the_grippers_box_and_says_where_the_answer_lies() {
+    let d = tempfile::tempdir().unwrap();
+    let p = init(d.path());
+    let g = p.to_str().unwrap();
+    edit(&p, "gain = 300.0", "gain = 150.0");
+    edit(&p, "rate_gain = 25.0", "rate_gain = 10.0");
+    let text = common::stdout(&["--gripper", g, "tune"]);
+    assert!(text.contains("K ∈ [25, 600], ℓ ∈ [0, 40]"), "{text}");
+    let j = json(&["--gripper", g, "tune", "--format", "json"]);
+    let k = j["gain"].as_f64().unwrap();
+    assert!((25.0..=600.0).contains(&k), "{j}");
+    // The edge list says K = max exactly when the optimum's K is the box's largest.
+    let edges: Vec<&str> = j["edges"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e.as_str().unwrap())
+        .collect();
+    assert_eq!(edges.contains(&"gain_max"), k == 600.0, "{j}");
+    if k == 600.0 {
+        assert!(
+            text.contains("on the edge K = max of the search box"),
+            "{text}"
+        );
+    }
+
+    // A phase margin of 175° is out of reach: exit 1, the binding constraint named.
+    let o = run(&["tune", "--min-phase-margin", "175", "--format", "json"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.contains("phase_margin ≥ 175° binds"), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["binding"][0]["name"], "phase_margin", "{v}");
+    assert_eq!(v["binding"][0]["met_alone"], false, "{v}");
+    assert!(v["binding"][0]["nearest"]["value"].as_f64().unwrap() < 175.0);
+    assert!(v["closest"]["edges"].is_array(), "{v}");
+}

@@ -386,6 +386,10 @@
         ["Overshoot", pct(b.overshoot)],
         ["Evaluations", String(data.body.evaluations)],
       ];
+      // An optimum on an edge of the box is the box's: say which edge (a wider box may do better).
+      const edgeNames = { gain_min: "K = min", gain_max: "K = max", rate_gain_min: "ℓ = min", rate_gain_max: "ℓ = max" };
+      const edges = (data.body.edges || []).map((e) => edgeNames[e] || e);
+      if (edges.length > 0) cells.push(["Box edge", edges.join(", ")]);
       const head = document.createElement("tr");
       const values = document.createElement("tr");
       for (const [k, v] of cells) {

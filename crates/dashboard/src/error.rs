@@ -54,18 +54,20 @@ pub enum Error {
         t_end: f64,
     },
     /// No gains in the tuner's box meet the constraints (HTTP 422).
-    #[error(
-        "no gains in the box meet the constraints ({violated}); closest: K = {gain:.4}, ℓ = {rate_gain:.4} ({why})"
-    )]
+    #[error("{message}")]
     Infeasible {
-        /// K of the closest point.
+        /// K of the closest (least-violating) point.
         gain: f64,
         /// ℓ of the closest point.
         rate_gain: f64,
         /// The constraints it violates, comma-separated.
         violated: String,
-        /// Why it fails, in words.
-        why: String,
+        /// The constraints that bind (no searched point meets them on their own first).
+        binding: Vec<serde_json::Value>,
+        /// The edges of the box the closest point lies on (`gain_max`, …).
+        closest_edges: Vec<&'static str>,
+        /// The tuner's message: what binds, and where the closest point is.
+        message: String,
     },
     /// The simulated apparatus left the physically possible region (HTTP 422).
     #[error("the simulation diverged at t = {time} s: {state}")]
@@ -209,8 +211,14 @@ impl Error {
                 gain,
                 rate_gain,
                 violated,
+                binding,
+                closest_edges,
                 ..
-            } => json!({"closest": {"gain": gain, "rate_gain": rate_gain}, "violated": violated}),
+            } => json!({
+                "closest": {"gain": gain, "rate_gain": rate_gain, "edges": closest_edges},
+                "violated": violated,
+                "binding": binding,
+            }),
             Error::Diverged { time, .. } => json!({"time": time}),
             Error::OverBudget {
                 estimate,

@@ -63,6 +63,21 @@ impl Served {
         THESIS.get_or_init(Served::rhino_xr1)
     }
 
+    /// Whether this is the thesis's gripper (its eq. (3) and (4) and the Rhino XR-1
+    /// apparatus, from a file or not): only then does the page offer the thesis's §4.1 gain
+    /// presets.
+    pub fn is_thesis(&self) -> bool {
+        self.plant == piezogrip_thesis::PLANT_EXPR
+            && self.rate_sensor == piezogrip_thesis::RATE_SENSOR_EXPR
+            && self.apparatus == Apparatus::rhino_xr1()
+    }
+
+    /// The tuner's default box: the one `piezogrip tune --gripper FILE` searches
+    /// ([`piezogrip_tune::GainBox::default_for`] of this gripper's K and ℓ).
+    pub fn tune_box(&self) -> piezogrip_tune::GainBox {
+        piezogrip_tune::GainBox::default_for(self.gain, self.rate_gain)
+    }
+
     /// Checks what the endpoints' own parameter checks would refuse: the defaults are in their
     /// ranges, the models are proper and small enough, the apparatus is valid. The error names
     /// the field.

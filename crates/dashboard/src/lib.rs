@@ -357,6 +357,7 @@ fn page(content_type: &'static str, body: &'static str) -> Response {
 /// The page, with the served gripper's name, model and defaults filled in.
 fn index_html(served: &Served) -> String {
     let fig1 = served.law == piezogrip_thesis::LoopKind::Fig1;
+    let tune = served.tune_box();
     INDEX_HTML
         .replace("{{GRIPPER_HEADER}}", &served.header_html())
         .replace("{{GRIPPER_NAME}}", &escape(&served.name))
@@ -375,7 +376,39 @@ fn index_html(served: &Served) -> String {
             },
         )
         .replace("{{SAMPLE_RATE}}", &served.sample_rate.to_string())
+        .replace("{{PRESETS}}", &presets_html(served))
+        .replace("{{TUNE_GAIN_MIN}}", &tune.gain.0.to_string())
+        .replace("{{TUNE_GAIN_MAX}}", &tune.gain.1.to_string())
+        .replace("{{TUNE_RATE_GAIN_MIN}}", &tune.rate_gain.0.to_string())
+        .replace("{{TUNE_RATE_GAIN_MAX}}", &tune.rate_gain.1.to_string())
         .replace("{{VERSION}}", env!("CARGO_PKG_VERSION"))
+}
+
+/// The gain presets: the thesis's §4.1 tests (Test 1 and Test 2, each without and with rate
+/// feedback) on the thesis's gripper; on another, its own `[controller]` gains and the same with
+/// ℓ = 0 (the thesis's tests are about its gripper, not this one).
+fn presets_html(served: &Served) -> String {
+    let button = |k: f64, l: f64| {
+        format!(
+            "<button type=\"button\" data-gain=\"{k}\" data-rate-gain=\"{l}\">K {k}, ℓ {l}</button>"
+        )
+    };
+    if served.is_thesis() {
+        let (t1, t2) = (piezogrip_thesis::TEST1, piezogrip_thesis::TEST2);
+        format!(
+            "<span>Thesis §4.1:</span>\n        {}\n        {}\n        {}\n        {}",
+            button(t1.gain, 0.0),
+            button(t1.gain, t1.rate_gain),
+            button(t2.gain, 0.0),
+            button(t2.gain, t2.rate_gain)
+        )
+    } else {
+        format!(
+            "<span>This gripper's [controller]:</span>\n        {}\n        {}",
+            button(served.gain, served.rate_gain),
+            button(served.gain, 0.0)
+        )
+    }
 }
 
 /// Escapes text for an HTML attribute or element.

@@ -245,3 +245,54 @@ fn a_gripper_the_dashboard_cannot_serve_is_refused_naming_the_field() {
     assert!(s.validate().unwrap_err().to_string().contains("gain"));
     assert!(served().validate().is_ok());
 }
+
+/// The tuner's box and the gain presets are the served gripper's: the page's tune form and
+/// `/api/tune` without a box use `GainBox::default_for` of its K = 150, ℓ = 10 — worked by hand
+/// from the rule (the thesis's 50..1200, 0..80 is its K = 300, ℓ = 25 scaled by 1/6..4 and
+/// 0..3.2): K 25..600, ℓ 0..40 — and the thesis's §4.1 presets are not offered.
+#[tokio::test]
+async fn the_tuner_box_and_presets_are_the_served_grippers() {
+    assert_eq!(
+        piezogrip_tune::GainBox::default_for(150.0, 10.0),
+        piezogrip_tune::GainBox {
+            gain: (25.0, 600.0),
+            rate_gain: (0.0, 40.0)
+        }
+    );
+    let (status, html) = get("/").await;
+    assert_eq!(status, StatusCode::OK);
+    for (name, v) in [
+        ("gain_min", "25"),
+        ("gain_max", "600"),
+        ("rate_gain_min", "0"),
+        ("rate_gain_max", "40"),
+    ] {
+        assert!(
+            html.contains(&format!(r#"name="{name}" value="{v}""#)),
+            "{name} is not {v}"
+        );
+    }
+    assert!(
+        !html.contains("Thesis §4.1"),
+        "the thesis's presets offered"
+    );
+    assert!(!html.contains(r#"data-gain="500""#));
+    assert!(html.contains(
+        r#"<button type="button" data-gain="150" data-rate-gain="10">K 150, ℓ 10</button>"#
+    ));
+    let g = json("/api/gripper").await;
+    assert_eq!(g["thesis"], false);
+    assert_eq!(g["tune_box"]["gain"], serde_json::json!([25.0, 600.0]));
+    assert_eq!(g["tune_box"]["rate_gain"], serde_json::json!([0.0, 40.0]));
+    let t = json("/api/tune").await;
+    assert_eq!(t["bounds"]["gain"], serde_json::json!([25.0, 600.0]), "{t}");
+    assert_eq!(
+        t["bounds"]["rate_gain"],
+        serde_json::json!([0.0, 40.0]),
+        "{t}"
+    );
+    // The optimum lies in that box, and its edges (if any) are reported.
+    let k = t["best"]["gain"].as_f64().unwrap();
+    assert!((25.0..=600.0).contains(&k), "{t}");
+    assert!(t["edges"].is_array(), "{t}");
+}

@@ -11,7 +11,9 @@ use crate::error::{Error, Result};
 use crate::html::{RenderedFigure, Section, Table};
 use piezogrip_plant::Apparatus;
 use piezogrip_plot::{Band, Curve, Figure, LinePlot, LineStyle, Panel, Scale};
-use piezogrip_virtual::accuracy::{MonteCarlo, Row, Summary, monte_carlo, simulate_table};
+use piezogrip_virtual::accuracy::{
+    MonteCarlo, Row, SAMPLE_RATE, SETTLE, START_GAP, Summary, monte_carlo, simulate_table,
+};
 
 /// The forces of the section, N (the contract's 0.5–20 N).
 pub const FORCES: [f64; 6] = [0.5, 1.0, 2.0, 5.0, 10.0, 20.0];
@@ -132,11 +134,17 @@ pub fn summary_table(mc: &MonteCarlo, sums: &[Summary]) -> Table {
 
 /// The section: the table over forces × stiffnesses, its figure, the Monte Carlo summary.
 /// `render` draws the figure (the document's renderer).
+///
+/// `gains` are the gripper's `[controller]` K and ℓ: the virtual device runs its own setup
+/// ([`piezogrip_virtual::setup_for`]), and the paragraph says so when the two differ.
 pub fn section(
     apparatus: &Apparatus,
+    gains: piezogrip_thesis::Gains,
     render: &dyn Fn(&NamedFigure) -> Result<RenderedFigure>,
 ) -> Result<Section> {
     let other = |e: piezogrip_virtual::accuracy::Error| Error::Other(format!("accuracy: {e}"));
+    // What the device runs (not fixed text): its setup for this apparatus.
+    let setup = piezogrip_virtual::setup_for(apparatus, SAMPLE_RATE);
     let rows = simulate_table(apparatus, &FORCES, &FACTORS, 0).map_err(other)?;
     let (_, sums) = monte_carlo(apparatus, &FORCES, MONTE_CARLO).map_err(other)?;
     let reached: Vec<&Row> = rows.iter().filter(|r| r.reached_goal).collect();
@@ -149,8 +157,10 @@ pub fn section(
         .filter(|r| r.steady_duty == Some(0.0))
         .count();
     let table = Table {
-        caption: "Requested against achieved force (the plant's contact force after a 1 s settle)"
-            .into(),
+        caption: format!(
+            "Requested against achieved force (the plant's contact force after a {} s settle)",
+            SETTLE
+        ),
         headers: [
             "Object stiffness",
             "Requested",
@@ -189,18 +199,39 @@ pub fn section(
     let fig = render(&NamedFigure::new(
         "accuracy",
         "issue 13",
-        "The plant's steady contact force against the request on the default gripper, one trace per object stiffness; below, the error with the ±2 % contract.",
+        &format!(
+            "The plant's steady contact force against the request on {}, one trace per object stiffness; below, the error with the ±2 % contract.",
+            apparatus.name
+        ),
         figure(&rows),
     ))?;
     Ok(Section {
         title: "Force accuracy of the gripper as a device".into(),
         cites: "§5.2.1 (the supervisor) and issue 13's contract (within 2 % for 0.5–20 N)".into(),
         paragraphs: vec![format!(
-            "Each grasp starts 8 mm open on a fresh simulated apparatus, is driven by the firmware's grasp sequencer (the thesis's K = 300, ℓ = 25 law with a bounded integral action and a hold band relative to the request) and read as the plant's own contact force 1 s after reached_goal. {} of {} grasps reached their goal; the largest steady error is {:+.2} %; in {} of them the motor is off in the steady hold (the self-locking gear holds the force).",
+            "Each grasp starts {} mm open on a fresh simulated apparatus, is driven by the firmware's grasp sequencer (the virtual device's setup at {} Hz: the Figure {} law at K = {}, ℓ = {}, with a bounded integral action and a hold band relative to the request) and read as the plant's own contact force {} s after reached_goal. {} of {} grasps reached their goal; the largest steady error is {:+.2} %; in {} of them the motor is off in the steady hold (the self-locking gear holds the force).{}",
+            START_GAP * 1e3,
+            SAMPLE_RATE,
+            match setup.law {
+                piezogrip_link::LawCode::Fig1 => 1,
+                piezogrip_link::LawCode::Fig23 => 23,
+            },
+            setup.gain,
+            setup.rate_gain,
+            SETTLE,
             reached.len(),
             rows.len(),
             worst,
-            still
+            still,
+            if f64::from(setup.gain) != gains.gain || f64::from(setup.rate_gain) != gains.rate_gain
+            {
+                format!(
+                    " These are not the [controller] gains of this gripper (K = {}, ℓ = {}): the virtual device's setup does not take them.",
+                    gains.gain, gains.rate_gain
+                )
+            } else {
+                String::new()
+            }
         )],
         tables: vec![table, summary_table(&MONTE_CARLO, &sums)],
         figures: vec![fig],
@@ -226,7 +257,7 @@ mod tests {
                 svg,
             })
         };
-        let s = section(&Apparatus::rhino_xr1(), &render).unwrap();
+        let s = section(&Apparatus::rhino_xr1(), piezogrip_thesis::TEST1, &render).unwrap();
         // One row per force × stiffness, one summary row per force.
         assert_eq!(s.tables[0].rows.len(), FORCES.len() * FACTORS.len());
         assert_eq!(s.tables[1].rows.len(), FORCES.len());

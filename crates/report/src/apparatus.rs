@@ -12,7 +12,13 @@ use piezogrip_plant::{Apparatus, PowerStageKind};
 use piezogrip_plot::{Curve, LinePlot, LineStyle, Panel, RefLine, Scale};
 use piezogrip_sim::sil::{DigitalSweep, GraspOptions, GraspRun, digital_sweep, grasp};
 use piezogrip_sim::{ControllerChoice, Outcome, Scenario, ScenarioOptions, run_scenario};
-use piezogrip_thesis::{Claim, LoopKind};
+use piezogrip_thesis::{Claim, Gains, LoopKind};
+
+/// Whether `app` is the thesis's Rhino XR-1: only then are the thesis's own figures set beside
+/// a caption's numbers as "(thesis: …)" (for another apparatus they are no claim about it).
+pub fn is_thesis(app: &Apparatus) -> bool {
+    *app == Apparatus::rhino_xr1()
+}
 
 fn sim(e: piezogrip_sim::Error) -> Error {
     Error::Other(format!("simulator: {e}"))
@@ -51,6 +57,7 @@ fn force_panel(o: &Outcome, title: &str, label: &str) -> Panel {
 
 /// Figs. 16 and 17: steady jaw speed against drive voltage, continuous amplifier and PWM.
 pub fn dc_response(app: &Apparatus) -> Result<Vec<NamedFigure>> {
+    use piezogrip_thesis::numbers::experiments::DEAD_ZONE;
     let mut out = Vec::new();
     for (name, kind, title) in [
         (
@@ -85,7 +92,17 @@ pub fn dc_response(app: &Apparatus) -> Result<Vec<NamedFigure>> {
         out.push(NamedFigure::new(
             name,
             "§3.1",
-            &format!("Staircase of drive voltage in free air; dead zone {:.2} V (thesis: ≈ 2 V with the continuous amplifier, none with PWM).", dc.dead_zone),
+            &format!(
+                "Staircase of drive voltage in free air; dead zone {:.2} V{}.",
+                dc.dead_zone,
+                if is_thesis(app) {
+                    format!(
+                        " (thesis: ≈ {DEAD_ZONE} V with the continuous amplifier, none with PWM)"
+                    )
+                } else {
+                    String::new()
+                }
+            ),
             fig.into(),
         ));
     }
@@ -94,11 +111,14 @@ pub fn dc_response(app: &Apparatus) -> Result<Vec<NamedFigure>> {
 
 /// Fig. 18: open-loop drive-voltage steps of 7 V and 2 V.
 pub fn open_loop(app: &Apparatus) -> Result<NamedFigure> {
+    use piezogrip_thesis::numbers::experiments::{OPEN_LOOP_HIGH, OPEN_LOOP_LOW};
     let mut fig = LinePlot::new(
         "Fig. 18 — Experimental open-loop step responses (simulated)",
         "Time (s)",
     );
-    for (v, title, plateau) in [(7.0, "a) 7 V step", 100.0), (2.0, "b) 2 V step", 30.0)] {
+    for (part, step) in [("a", OPEN_LOOP_HIGH), ("b", OPEN_LOOP_LOW)] {
+        let v = step.drive;
+        let title = format!("{part}) {v} V step");
         let o = run(
             app,
             Scenario::OpenLoopStep,
@@ -108,20 +128,27 @@ pub fn open_loop(app: &Apparatus) -> Result<NamedFigure> {
             },
         )?;
         let mv: Vec<f64> = o.trace.force_signal.iter().map(|x| x * 1e3).collect();
-        fig = fig.panel(
-            Panel::new("Force signal (mV)")
-                .title(title)
-                .trace(Curve::new(format!("{v} V"), o.trace.time.clone(), mv))
-                .h_line(RefLine::new(
-                    plateau,
-                    format!("thesis plateau {plateau} mV"),
-                )),
-        );
+        let mut panel = Panel::new("Force signal (mV)")
+            .title(title)
+            .trace(Curve::new(format!("{v} V"), o.trace.time.clone(), mv));
+        // The thesis's plateau is a line to compare with on its own apparatus only.
+        if is_thesis(app) {
+            let plateau = step.level * 1e3;
+            panel = panel.h_line(RefLine::new(
+                plateau,
+                format!("thesis plateau {plateau:.0} mV"),
+            ));
+        }
+        fig = fig.panel(panel);
     }
     Ok(NamedFigure::new(
         "fig18",
         "§3.1",
-        "The force signal's response to drive-voltage steps with the jaws on the object; the thesis reads the plateau as the motor stalling.",
+        if is_thesis(app) {
+            "The force signal's response to drive-voltage steps with the jaws on the object; the thesis reads the plateau as the motor stalling."
+        } else {
+            "The force signal's response to drive-voltage steps with the jaws on the object (a plateau is the motor stalling against the object)."
+        },
         fig.into(),
     ))
 }
@@ -193,21 +220,45 @@ pub fn sensor_record(app: &Apparatus) -> Result<NamedFigure> {
         us,
         fit.series.residual.clone(),
     ));
+    // What the fit is checked against: this apparatus's own film model (eq. (4) on the
+    // thesis's), its dominant pair.
+    let own = app
+        .pvdf
+        .transfer_function()
+        .ok()
+        .and_then(|tf| tf.poles().ok())
+        .and_then(|p| piezogrip_lti::dominant_pair(&p));
     Ok(NamedFigure::new(
         "fig21",
         "§3.2",
         &format!(
-            "A 1 N unloading of the film through its buffer: the fast mode fitted at ωn = {:.0} rad/s, ζ = {:.3} (eq. (4): 42,426 rad/s, ζ = 0.165), with the surface mode of the unloaded film.",
-            s.natural_frequency, s.damping_ratio
+            "A 1 N unloading of the film through its buffer: the fast mode fitted at ωn = {:.0} rad/s, ζ = {:.3}{}, with the surface mode of the unloaded film.",
+            s.natural_frequency,
+            s.damping_ratio,
+            match own {
+                Some(d) => format!(
+                    " ({} film model: {:.0} rad/s, ζ = {:.3})",
+                    if is_thesis(app) {
+                        "eq. (4), the thesis's"
+                    } else {
+                        "this apparatus's"
+                    },
+                    d.natural_frequency,
+                    d.damping_ratio
+                ),
+                None => String::new(),
+            }
         ),
         fig.into(),
     ))
 }
 
-/// Fig. 27: Test 1 on the apparatus, K = 300 without and with ℓ = 25.
+/// Fig. 27: the thesis's Test 1 on the apparatus, K = 300 without and with ℓ = 25
+/// ([`piezogrip_thesis::TEST1`]): an experiment of the thesis, run at its gains on any apparatus.
 pub fn test1(app: &Apparatus) -> Result<NamedFigure> {
-    let a = run(app, Scenario::ForceStep, analog(300.0, 0.0))?;
-    let b = run(app, Scenario::ForceStep, analog(300.0, 25.0))?;
+    let t = piezogrip_thesis::TEST1;
+    let a = run(app, Scenario::ForceStep, analog(t.gain, 0.0))?;
+    let b = run(app, Scenario::ForceStep, analog(t.gain, t.rate_gain))?;
     let fig = LinePlot::new(
         "Fig. 27 — Experimental overshoot prevention test (simulated)",
         "Time (s)",
@@ -215,16 +266,22 @@ pub fn test1(app: &Apparatus) -> Result<NamedFigure> {
     .panel(force_panel(
         &a,
         "a) without rate feedback",
-        "K = 300, ℓ = 0",
+        &format!("K = {}, ℓ = 0", t.gain),
     ))
-    .panel(force_panel(&b, "b) with rate feedback", "K = 300, ℓ = 25"));
+    .panel(force_panel(
+        &b,
+        "b) with rate feedback",
+        &format!("K = {}, ℓ = {}", t.gain, t.rate_gain),
+    ));
     Ok(NamedFigure::new(
         "fig27",
         "§4.2 Test 1",
         &format!(
-            "Overshoot {:.1} % without and {:.1} % with rate feedback at K = 300.",
+            "Overshoot {:.1} % without and {:.1} % with rate feedback (ℓ = {}) at K = {}, the thesis's Test 1 gains.",
             a.summary.overshoot.unwrap_or(f64::NAN),
-            b.summary.overshoot.unwrap_or(f64::NAN)
+            b.summary.overshoot.unwrap_or(f64::NAN),
+            t.rate_gain,
+            t.gain
         ),
         fig.into(),
     ))
@@ -259,9 +316,19 @@ pub fn test2(app: &Apparatus, pd: (f64, f64), p_only: f64) -> Result<NamedFigure
         "fig28",
         "§4.2 Test 2",
         &format!(
-            "Rise {:.0} ms with rate feedback against {:.0} ms for the fastest monotone response without (thesis: 90 ms and 2 s).",
+            "Rise {:.0} ms with rate feedback against {:.0} ms for the fastest monotone response without{}.",
             a.summary.rise_time.unwrap_or(f64::NAN) * 1e3,
-            b.summary.rise_time.unwrap_or(f64::NAN) * 1e3
+            b.summary.rise_time.unwrap_or(f64::NAN) * 1e3,
+            if is_thesis(app) {
+                use piezogrip_thesis::numbers::experiments::{TEST2_P_RISE, TEST2_PD_RISE};
+                format!(
+                    " (thesis: {:.0} ms and {} s)",
+                    TEST2_PD_RISE * 1e3,
+                    TEST2_P_RISE
+                )
+            } else {
+                String::new()
+            }
         ),
         fig.into(),
     ))
@@ -464,7 +531,8 @@ pub fn test2_gains(app: &Apparatus) -> Result<((f64, f64), f64)> {
     Ok(((pd.0, pd.1), k_p))
 }
 
-/// Every apparatus figure, in the thesis's order.
+/// Every apparatus figure, in the thesis's order; the impact test at the gains of `data`
+/// (the gripper's).
 pub fn figures(app: &Apparatus, data: &ApparatusData) -> Result<Vec<NamedFigure>> {
     let (pd, p) = test2_gains(app)?;
     let mut out = dc_response(app)?;
@@ -472,7 +540,7 @@ pub fn figures(app: &Apparatus, data: &ApparatusData) -> Result<Vec<NamedFigure>
     out.push(sensor_record(app)?);
     out.push(test1(app)?);
     out.push(test2(app, pd, p)?);
-    out.push(impact(app, 300.0, 25.0)?);
+    out.push(impact(app, data.gains.gain, data.gains.rate_gain)?);
     out.push(digital(&data.sweep));
     out.push(grasp_figure(&data.grasp));
     out.push(plant_fit(app)?);
@@ -483,28 +551,40 @@ pub fn figures(app: &Apparatus, data: &ApparatusData) -> Result<Vec<NamedFigure>
 pub struct ApparatusData {
     /// The experiments table.
     pub claims: Vec<Claim>,
+    /// The gains of the sample-rate sweep, the grasp and the impact test (the gripper's
+    /// `[controller]` K and ℓ).
+    pub gains: Gains,
     /// The sample-rate sweep.
     pub sweep: DigitalSweep,
+    /// What the grasp ran with (its start gap, m, and its controller).
+    pub grasp_options: GraspOptions,
     /// The grasp run.
     pub grasp: GraspRun,
 }
 
-/// Runs the experiments table, the digital sweep and a grasp.
-pub fn data(app: &Apparatus) -> Result<ApparatusData> {
+/// Runs the experiments table, the digital sweep and a grasp, the last two at `gains` (the
+/// gripper's K and ℓ).
+pub fn data(app: &Apparatus, gains: Gains) -> Result<ApparatusData> {
     let claims = piezogrip_sim::experiments(app).map_err(sim)?;
     let sweep = digital_sweep(
         app,
         &[250.0, 500.0, 1000.0, 2000.0, 5000.0, 10000.0],
         LoopKind::Fig1,
-        300.0,
-        25.0,
+        gains.gain,
+        gains.rate_gain,
         0,
     )
     .map_err(sim)?;
-    let g = grasp(app, &GraspOptions::default()).map_err(sim)?;
+    let mut grasp_options = GraspOptions::default();
+    grasp_options.controller.gain = gains.gain as f32;
+    grasp_options.controller.rate_gain = gains.rate_gain as f32;
+    grasp_options.controller.allow_negative_rate_gain = gains.rate_gain < 0.0;
+    let g = grasp(app, &grasp_options).map_err(sim)?;
     Ok(ApparatusData {
         claims,
+        gains,
         sweep,
+        grasp_options,
         grasp: g,
     })
 }

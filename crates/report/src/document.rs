@@ -76,7 +76,14 @@ fn models_paragraphs(opts: &FigureOptions) -> Vec<String> {
             label(*rs == piezogrip_thesis::rate_sensor(), "4")
         ),
         format!(
-            "The plant is type {plant_type} with relative degree {relative_degree}{eq2}; {sensor}. Loop signals are volts at the adder (22 mV/N)."
+            "The plant is type {plant_type} with relative degree {relative_degree}{eq2}; {sensor}. Loop signals are volts at the adder{}.",
+            match &opts.apparatus {
+                Some(a) => format!(
+                    " ({:.1} mV/N on this apparatus)",
+                    a.adder_volts_per_newton() * 1e3
+                ),
+                None => String::new(),
+            }
         ),
     ]
 }
@@ -103,7 +110,10 @@ fn tuning(opts: &FigureOptions) -> (Vec<String>, Table) {
     ];
     let row = |name: &str, o: &piezogrip_tune::Result<Outcome>| match o {
         Ok(o) => vec![
-            name.to_string(),
+            match piezogrip_tune::describe_edges(&o.edges).as_str() {
+                "" => name.to_string(),
+                e => format!("{name} (optimum {e} of the box)"),
+            },
             format!("{:.2}", o.best.gain),
             format!("{:.3}", o.best.rate_gain),
             format!("{:.2} ms", o.best.rise_time * 1e3),
@@ -382,8 +392,11 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
                     }
                 ),
                 format!(
-                    "The grasp sequencer ran {} from 8 mm open; it declared contact {} after the jaw touched, at {} — before the force built — and raised reached_goal = {}.",
+                    "The grasp sequencer (K = {}, ℓ = {}) ran {} from {} mm open; it declared contact {} after the jaw touched, at {} — before the force built — and raised reached_goal = {}.",
+                    d.gains.gain,
+                    d.gains.rate_gain,
                     g.transitions.iter().map(|t| t.state.as_str()).collect::<Vec<_>>().join(" → "),
+                    d.grasp_options.gap * 1e3,
                     g.latency.map_or("—".into(), |l| format!("{:.2} ms", l * 1e3)),
                     g.force_at_detection.map_or("—".into(), |f| format!("{f:.3} N")),
                     g.reached_goal
@@ -407,6 +420,7 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
             opts.apparatus
                 .as_ref()
                 .unwrap_or(&piezogrip_plant::Apparatus::rhino_xr1()),
+            opts.gains,
             &render,
         )?);
     }

@@ -65,6 +65,9 @@ pub struct FigureOptions {
     /// introduction and section texts are then about it, and the thesis appears only where a
     /// section compares with it. `None`: the thesis's Rhino XR-1.
     pub gripper: Option<String>,
+    /// The gripper's `[controller]` K and ℓ: the digital sweep, the grasp and the impact test run
+    /// at them. Default: the Rhino XR-1's (the thesis's Test 1, K = 300, ℓ = 25).
+    pub gains: piezogrip_thesis::Gains,
 }
 
 impl Default for FigureOptions {
@@ -76,6 +79,7 @@ impl Default for FigureOptions {
             robust_samples: 400,
             apparatus: Some(piezogrip_plant::Apparatus::rhino_xr1()),
             gripper: None,
+            gains: piezogrip_thesis::TEST1,
         }
     }
 }
@@ -188,7 +192,7 @@ pub fn figure_set(
             &["apparatus"],
             "§3.1, §3.2, §4.2",
             Box::new(|| {
-                let data = apparatus::data(app)?;
+                let data = apparatus::data(app, opts.gains)?;
                 let figs = apparatus::figures(app, &data)?;
                 *sim_data.lock().map_err(|_| Error::Other("lock".into()))? = Some(data);
                 Ok(figs)

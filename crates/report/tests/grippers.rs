@@ -85,3 +85,87 @@ fn the_issues_plant_gets_every_section_and_names_what_is_infeasible() {
         );
     }
 }
+
+/// A gripper unlike the thesis's in apparatus and gains (stiffer object, more backlash, another
+/// gauge amplifier, K = 150, ℓ = 10): the report's captions and notes carry its values, and none
+/// of the thesis's fixed text about its own gripper. The expected values are computed here from
+/// the inputs (the edited fields, the sim's grasp defaults), not read from the report.
+#[test]
+fn a_gripper_with_its_own_apparatus_gets_its_own_numbers() {
+    use piezogrip_plant::Apparatus;
+    let mut app = Apparatus::rhino_xr1();
+    app.name = "Bench gripper B2 (stiff pad)".into();
+    app.object.stiffness *= 3.0;
+    app.object.relaxing_stiffness *= 3.0;
+    app.gearbox.backlash = 0.4;
+    app.electronics.offset_gain = 0.75;
+    let name = "Bench gripper B2";
+    let opts = FigureOptions {
+        plant: parse("1200*(s+4)/(s*(s+80)*(s+40)*(s+12))").unwrap(),
+        sweep_points: 6,
+        robust_samples: 20,
+        apparatus: Some(app.clone()),
+        gripper: Some(name.into()),
+        gains: piezogrip_thesis::Gains {
+            gain: 150.0,
+            rate_gain: 10.0,
+        },
+        ..FigureOptions::default()
+    };
+    let html = document(&opts, &|_, _| {}).unwrap();
+    // The gripper's own values.
+    let adder_mv = app.gauge.sensitivity * 0.75 * 1e3;
+    let gap_mm = piezogrip_sim::sil::GraspOptions::default().gap * 1e3;
+    for want in [
+        format!("Loop signals are volts at the adder ({adder_mv:.1} mV/N on this apparatus)"),
+        "The grasp sequencer (K = 150, ℓ = 10) ran".to_string(),
+        format!("from {gap_mm} mm open"),
+        "Force step against sample rate (K = 150, ℓ = 10)".to_string(),
+        // The impact test at the gripper's gains.
+        "K = 150, ℓ = 10".to_string(),
+        format!("on {}, one trace per object stiffness", app.name),
+        // The accuracy runs on the virtual device's setup, and says these are not the file's.
+        "These are not the [controller] gains of this gripper (K = 150, ℓ = 10)".to_string(),
+    ] {
+        assert!(html.contains(&want), "missing {want:?}");
+    }
+    // None of the thesis's fixed text about its own gripper in the captions and notes (the
+    // claim tables' "(thesis: …)" cells stay: they are the labelled comparison).
+    for literal in [
+        "(thesis: ≈",
+        "(thesis: 90 ms",
+        "thesis plateau",
+        "(22 mV/N)",
+        "the thesis's K = 300, ℓ = 25 law",
+        "eq. (4): 42,426",
+        "eq. (4), the thesis's film model",
+        "on the default gripper",
+        "1 s settle",
+    ] {
+        assert!(
+            !html.contains(literal),
+            "thesis literal {literal:?} in the report"
+        );
+    }
+}
+
+/// The same captions on the thesis's own apparatus carry its comparison, computed from
+/// crates/thesis's constants (§3.1's 2 V dead zone, Fig. 28's 90 ms and 2 s).
+#[test]
+fn the_thesis_gripper_keeps_its_comparison_notes() {
+    let app = piezogrip_plant::Apparatus::rhino_xr1();
+    let figs = piezogrip_report::apparatus::dc_response(&app).unwrap();
+    assert!(
+        figs[0]
+            .caption
+            .contains("(thesis: ≈ 2 V with the continuous amplifier"),
+        "{}",
+        figs[0].caption
+    );
+    let fig = piezogrip_report::apparatus::open_loop(&app).unwrap();
+    assert!(fig.caption.contains("the thesis reads the plateau"));
+    let mut other = app.clone();
+    other.gearbox.backlash = 0.4;
+    let figs = piezogrip_report::apparatus::dc_response(&other).unwrap();
+    assert!(!figs[0].caption.contains("thesis"), "{}", figs[0].caption);
+}

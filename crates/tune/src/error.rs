@@ -1,6 +1,64 @@
 //! The tuner's error type.
 
 use crate::eval::Metrics;
+use crate::problem::{BoxEdge, describe_edges};
+use crate::search::Binding;
+
+/// The message of [`Error::Infeasible`].
+fn infeasible_text(
+    closest: &Metrics,
+    violated: &[String],
+    binding: &[Binding],
+    edges: &[BoxEdge],
+) -> String {
+    let alone: Vec<String> = binding
+        .iter()
+        .filter(|b| !b.met_alone)
+        .map(Binding::describe)
+        .collect();
+    if let Some(f) = &closest.failure {
+        // No point searched has a step response (every loop of the box unstable, say).
+        return format!("no gains in the box meet the constraints: {f}");
+    }
+    let why = if !alone.is_empty() {
+        alone.join("; ")
+    } else if !binding.is_empty() {
+        format!(
+            "each constraint is met somewhere in the box, never all at once: {} bind together",
+            binding
+                .iter()
+                .map(|b| b.constraint.as_str())
+                .collect::<Vec<_>>()
+                .join(" and ")
+        )
+    } else {
+        violated.join(", ")
+    };
+    let at_closest = if binding.is_empty() {
+        closest.describe_violation()
+    } else {
+        binding
+            .iter()
+            .map(|b| {
+                if b.name == "monotonic" {
+                    "not monotonic".to_string()
+                } else {
+                    format!("{} {:.4} against {}", b.name, b.value, b.constraint)
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!(
+        "no gains in the box meet the constraints: {why}; closest (least violation): K = {:.4}, ℓ = {:.4}{} ({at_closest})",
+        closest.gain,
+        closest.rate_gain,
+        match describe_edges(edges).as_str() {
+            "" => String::new(),
+            e => format!(", {e}"),
+        }
+    )
+}
 
 /// Everything that can go wrong while tuning.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -18,13 +76,18 @@ pub enum Error {
         /// What was expected.
         expected: &'static str,
     },
-    /// No point of the box meets every constraint; the closest one found is attached.
-    #[error("no gains in the box meet the constraints; closest: K = {:.4}, ℓ = {:.4} ({})", closest.gain, closest.rate_gain, closest.describe_violation())]
+    /// No point of the box meets every constraint; the constraints that bind and the closest
+    /// point found (the least-violating one) are attached.
+    #[error("{}", infeasible_text(closest, violated, binding, closest_edges))]
     Infeasible {
         /// The point with the smallest total violation.
         closest: Box<Metrics>,
         /// The constraints that it violates, by name.
         violated: Vec<String>,
+        /// The constraints that bind, those no searched point meets on its own first.
+        binding: Vec<Binding>,
+        /// The edges of the box the closest point lies on.
+        closest_edges: Vec<BoxEdge>,
     },
     /// The search could not narrow the box down to a resolved optimum within its zoom levels:
     /// refused rather than answered.

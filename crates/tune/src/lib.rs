@@ -20,10 +20,12 @@ pub mod sweep;
 pub use apparatus::{ApparatusEval, Test, sample_apparatus};
 pub use error::{Error, Result};
 pub use eval::{Metrics, evaluate};
-pub use problem::{Constraint, GainBox, Objective, Problem};
+pub use problem::{BoxEdge, Constraint, GainBox, Objective, Problem, describe_edges};
 pub use robust::{
     Distribution, RobustOutcome, RobustProblem, Uncertainty, sample_plants, tune_robust,
     tune_robust_over,
 };
-pub use search::{ConstraintReport, Evaluator, Linear, Outcome, Settings, search, tune_linear};
+pub use search::{
+    Binding, ConstraintReport, Evaluator, Linear, Outcome, Settings, search, tune_linear,
+};
 pub use sweep::{Range, sweep};

@@ -58,6 +58,34 @@ impl Constraint {
         }
     }
 
+    /// The constraint in words with its limit and unit: `overshoot ≤ 0 %`, `phase_margin ≥ 60°`.
+    pub fn describe(&self) -> String {
+        match *self {
+            Constraint::MaxOvershoot(x) => format!("overshoot ≤ {x} %"),
+            Constraint::Monotonic => "monotonic (dy/dt ≥ 0)".into(),
+            Constraint::MinGainMargin(x) => format!("gain_margin ≥ {x} dB"),
+            Constraint::MinPhaseMargin(x) => format!("phase_margin ≥ {x}°"),
+            Constraint::MaxEffort { volts, .. } => format!("effort ≤ {volts} V"),
+            Constraint::MaxPeakForce(x) => format!("peak_force ≤ {x} N"),
+        }
+    }
+
+    /// A value of the constrained quantity with its unit (`12.3 %`, `true`/`false` for
+    /// `Monotonic`, "not computed" for NaN).
+    pub fn format_value(&self, v: f64) -> String {
+        if v.is_nan() {
+            return "not computed".into();
+        }
+        match self {
+            Constraint::MaxOvershoot(_) => format!("{v:.4} %"),
+            Constraint::Monotonic => (v == 1.0).to_string(),
+            Constraint::MinGainMargin(_) => format!("{v:.3} dB"),
+            Constraint::MinPhaseMargin(_) => format!("{v:.3}°"),
+            Constraint::MaxEffort { .. } => format!("{v:.4} V"),
+            Constraint::MaxPeakForce(_) => format!("{v:.4} N"),
+        }
+    }
+
     /// The limit (1 for `Monotonic`: the required value of the flag).
     pub fn limit(&self) -> f64 {
         match *self {
@@ -178,7 +206,106 @@ pub struct GainBox {
     pub rate_gain: (f64, f64),
 }
 
+/// An edge of the search box, where an optimum or a closest point can lie.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoxEdge {
+    /// K at its minimum.
+    GainMin,
+    /// K at its maximum.
+    GainMax,
+    /// ℓ at its minimum.
+    RateGainMin,
+    /// ℓ at its maximum.
+    RateGainMax,
+}
+
+impl BoxEdge {
+    /// The edge's name in JSON (`gain_max`, …).
+    pub fn name(self) -> &'static str {
+        match self {
+            BoxEdge::GainMin => "gain_min",
+            BoxEdge::GainMax => "gain_max",
+            BoxEdge::RateGainMin => "rate_gain_min",
+            BoxEdge::RateGainMax => "rate_gain_max",
+        }
+    }
+}
+
+impl std::fmt::Display for BoxEdge {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            BoxEdge::GainMin => "K = min",
+            BoxEdge::GainMax => "K = max",
+            BoxEdge::RateGainMin => "ℓ = min",
+            BoxEdge::RateGainMax => "ℓ = max",
+        })
+    }
+}
+
+/// "on the edge K = max" / "on the corner K = max, ℓ = min" / "" for an interior point.
+pub fn describe_edges(edges: &[BoxEdge]) -> String {
+    let names: Vec<String> = edges.iter().map(|e| e.to_string()).collect();
+    match names.len() {
+        0 => String::new(),
+        1 => format!("on the edge {}", names[0]),
+        _ => format!("on the corner {}", names.join(", ")),
+    }
+}
+
+/// Relative tolerance (of the axis's width) within which a point is on an edge of the box.
+pub const EDGE_TOLERANCE: f64 = 1e-6;
+
 impl GainBox {
+    /// The edges of the box that `(gain, rate_gain)` lies on (within [`EDGE_TOLERANCE`] of the
+    /// axis's width), K's first; none for an interior point. A fixed axis (`min == max`) has no
+    /// edges: its gain is not searched.
+    pub fn edges_at(&self, gain: f64, rate_gain: f64) -> Vec<BoxEdge> {
+        let mut out = Vec::new();
+        for ((lo, hi), x, (e_lo, e_hi)) in [
+            (self.gain, gain, (BoxEdge::GainMin, BoxEdge::GainMax)),
+            (
+                self.rate_gain,
+                rate_gain,
+                (BoxEdge::RateGainMin, BoxEdge::RateGainMax),
+            ),
+        ] {
+            if hi <= lo || !x.is_finite() {
+                continue;
+            }
+            let tol = EDGE_TOLERANCE * (hi - lo);
+            if (x - lo).abs() <= tol {
+                out.push(e_lo);
+            } else if (x - hi).abs() <= tol {
+                out.push(e_hi);
+            }
+        }
+        out
+    }
+
+    /// The default box for a gripper whose `[controller]` gains are `gain`, `rate_gain` — what
+    /// `piezogrip tune` searches without `--gain`/`--rate-gain` and the dashboard's tuner
+    /// starts from. The thesis's box ([`GainBox::thesis`], K 50..1200, ℓ 0..80) is its Test 1
+    /// gains ([`piezogrip_thesis::TEST1`], K = 300, ℓ = 25) scaled by 1/6..4 in K and 0..3.2 in
+    /// ℓ; another gripper's box is the same scaling of its own gains, with ℓ's reference at
+    /// least Test 1's ℓ/K ratio times its K (so a gripper set to ℓ = 0 still searches rate
+    /// feedback) and a negative ℓ's scaled below 0. The Rhino XR-1 gets the thesis's box
+    /// exactly. A K that is not finite and > 0 gets the thesis's box.
+    pub fn default_for(gain: f64, rate_gain: f64) -> Self {
+        let thesis = Self::thesis();
+        let t = piezogrip_thesis::TEST1;
+        if !(gain.is_finite() && gain > 0.0 && rate_gain.is_finite()) {
+            return thesis;
+        }
+        let rate_ref = rate_gain.max(gain * t.rate_gain / t.gain);
+        // Multiplied before divided, so that round numbers stay round (12.5 → 40, not 40.000…01).
+        let rate = |x: f64| x * thesis.rate_gain.1 / t.rate_gain;
+        Self {
+            gain: (gain * thesis.gain.0 / t.gain, gain * thesis.gain.1 / t.gain),
+            rate_gain: (rate(rate_gain).min(0.0), rate(rate_ref)),
+        }
+    }
+
     /// The box of the tune issue's benchmark: K in 50..1200, ℓ in 0..80.
     pub fn thesis() -> Self {
         Self {

@@ -317,6 +317,8 @@ pub fn tune_robust_over<E: Evaluator, N: Evaluator>(
     let Some(mut top) = best else {
         let ms = ctx.draws(k1, l1);
         return Err(Error::Infeasible {
+            closest_edges: problem.bounds.edges_at(k1, l1),
+            binding: Vec::new(),
             closest: Box::new(nominal.evaluate(k1, l1)),
             violated: vec![format!(
                 "success rate {:.1} % < {:.1} % at the box corner K = {k1}, ℓ = {l1}",

@@ -21,9 +21,10 @@
 
 use crate::error::{Error, Result};
 use crate::eval::{Metrics, evaluate};
-use crate::problem::Problem;
+use crate::problem::{BoxEdge, Problem, describe_edges};
 use piezogrip_lti::search::{self, Scale, Steps};
 use rayon::prelude::*;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A box side is scanned on a logarithmic scale when it spans more than this ratio (and starts
@@ -116,8 +117,102 @@ pub struct Outcome {
     pub best: Metrics,
     /// Constraint states there.
     pub constraints: Vec<ConstraintReport>,
+    /// The edges of the search box the best point lies on (empty: inside the box). An optimum
+    /// on an edge is the box's, not the loop's: a wider box may give a better one.
+    pub edges: Vec<BoxEdge>,
     /// Evaluations used.
     pub evaluations: usize,
+}
+
+/// A constraint that binds an infeasible problem: violated at the closest point, with the
+/// searched point that came nearest to meeting it on its own.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Binding {
+    /// The constraint's name (`"phase_margin"`, …).
+    pub name: String,
+    /// The constraint in words with its limit and unit (`"phase_margin ≥ 175°"`).
+    pub constraint: String,
+    /// Its value at the closest point (NaN: not computed there).
+    pub value: f64,
+    /// Its limit.
+    pub limit: f64,
+    /// Whether some searched point meets this constraint on its own (false: it alone makes the
+    /// problem infeasible in the box).
+    pub met_alone: bool,
+    /// The searched point with the smallest violation of this constraint alone.
+    pub nearest: Metrics,
+    /// The constraint's value there.
+    pub nearest_value: f64,
+    /// The edges of the box that point lies on.
+    pub nearest_edges: Vec<BoxEdge>,
+}
+
+impl Binding {
+    /// The binding constraint in words.
+    pub fn describe(&self) -> String {
+        let at = format!(
+            "K = {:.4}, ℓ = {:.4}{}",
+            self.nearest.gain,
+            self.nearest.rate_gain,
+            match describe_edges(&self.nearest_edges).as_str() {
+                "" => String::new(),
+                e => format!(", {e}"),
+            }
+        );
+        if self.met_alone {
+            format!("{} (met alone at {at})", self.constraint)
+        } else {
+            format!(
+                "{} binds: no gains searched meet it (nearest {} at {at})",
+                self.constraint,
+                self.format_nearest()
+            )
+        }
+    }
+
+    fn format_nearest(&self) -> String {
+        if self.name == "monotonic" {
+            (self.nearest_value == 1.0).to_string()
+        } else if self.nearest_value.is_nan() {
+            "not computed".into()
+        } else {
+            format!("{:.4}", self.nearest_value)
+        }
+    }
+}
+
+/// The bindings of an infeasible problem at `closest`, given each constraint's nearest point:
+/// the constraints violated at `closest`, those no searched point meets first, then by their
+/// violation at `closest`, largest first.
+/// None when `closest` has no step response (no point has: nothing binds, the loop fails).
+fn bindings(problem: &Problem, closest: &Metrics, nearest: &[Option<Metrics>]) -> Vec<Binding> {
+    if closest.failure.is_some() {
+        return Vec::new();
+    }
+    let mut out: Vec<(f64, Binding)> = problem
+        .constraints
+        .iter()
+        .zip(nearest)
+        .filter(|(c, _)| !c.satisfied(closest))
+        .map(|(c, n)| {
+            let n = n.clone().unwrap_or_else(|| closest.clone());
+            (
+                c.violation(closest),
+                Binding {
+                    name: c.name().to_string(),
+                    constraint: c.describe(),
+                    value: c.value(closest),
+                    limit: c.limit(),
+                    met_alone: c.satisfied(&n),
+                    nearest_value: c.value(&n),
+                    nearest_edges: problem.bounds.edges_at(n.gain, n.rate_gain),
+                    nearest: n,
+                },
+            )
+        })
+        .collect();
+    out.sort_by(|a, b| a.1.met_alone.cmp(&b.1.met_alone).then(b.0.total_cmp(&a.0)));
+    out.into_iter().map(|(_, b)| b).collect()
 }
 
 struct Ctx<'a, E: Evaluator> {
@@ -126,6 +221,8 @@ struct Ctx<'a, E: Evaluator> {
     settings: Settings,
     count: AtomicUsize,
     progress: Option<&'a (dyn Fn(usize) + Sync)>,
+    /// Per constraint, the evaluated point with its smallest violation (for [`Binding`]).
+    nearest: Mutex<Vec<Option<Metrics>>>,
 }
 
 /// Which gain a line varies.
@@ -148,10 +245,21 @@ impl<E: Evaluator> Ctx<'_, E> {
         if let Some(p) = self.progress {
             p(n);
         }
-        match axis {
+        let m = match axis {
             Axis::Rate(k) => self.eval.evaluate(k, x),
             Axis::Gain(l) => self.eval.evaluate(x, l),
+        };
+        if m.failure.is_none()
+            && let Ok(mut nearest) = self.nearest.lock()
+        {
+            for (c, n) in self.problem.constraints.iter().zip(nearest.iter_mut()) {
+                let v = c.violation(&m);
+                if v.is_finite() && n.as_ref().is_none_or(|n| v < c.violation(n)) {
+                    *n = Some(m.clone());
+                }
+            }
         }
+        m
     }
 
     fn ok(&self, m: &Metrics) -> bool {
@@ -270,6 +378,7 @@ pub fn search<E: Evaluator>(
         settings,
         count: AtomicUsize::new(0),
         progress,
+        nearest: Mutex::new(vec![None; problem.constraints.len()]),
     };
     let (k0, k1) = problem.bounds.gain;
     let (l0, l1) = problem.bounds.rate_gain;
@@ -390,6 +499,7 @@ pub fn search<E: Evaluator>(
                 })
                 .collect();
             Ok(Outcome {
+                edges: problem.bounds.edges_at(best.gain, best.rate_gain),
                 best,
                 constraints,
                 evaluations,
@@ -410,9 +520,13 @@ pub fn search<E: Evaluator>(
                 .filter(|c| !c.satisfied(&closest))
                 .map(|c| c.name().to_string())
                 .collect();
+            let nearest = ctx.nearest.lock().map(|n| n.clone()).unwrap_or_default();
+            let binding = bindings(problem, &closest, &nearest);
             Err(Error::Infeasible {
+                closest_edges: problem.bounds.edges_at(closest.gain, closest.rate_gain),
                 closest: Box::new(closest),
                 violated,
+                binding,
             })
         }
     }

@@ -154,7 +154,9 @@ fn an_impossible_constraint_reports_the_closest_point() {
         ..Problem::thesis()
     };
     match tune_linear(&p) {
-        Err(Error::Infeasible { closest, violated }) => {
+        Err(Error::Infeasible {
+            closest, violated, ..
+        }) => {
             assert!(violated.contains(&"phase_margin".to_string()));
             assert!(closest.phase_margin.unwrap() < 175.0);
         }

@@ -131,6 +131,12 @@ pub const SETTLE: f64 = 2.0;
 /// The last part of the settle whose commanded duty is reported as the steady duty, s.
 pub const STEADY_WINDOW: f64 = 0.2;
 
+/// The jaws' opening at the start of each grasp of [`simulate`], m.
+pub const START_GAP: f64 = 0.008;
+
+/// The in-process device's sample rate in [`simulate`], Hz (its setup: [`crate::setup_for`]).
+pub const SAMPLE_RATE: f64 = 1000.0;
+
 /// Longest simulated time to a grasp's result, s: past the firmware's own 5 s approach and 2 s
 /// force timeouts, which end every grasp sooner (a bound, never reached by a working device).
 pub const RESULT_LIMIT: f64 = 20.0;
@@ -141,7 +147,7 @@ pub const RESULT_LIMIT: f64 = 20.0;
 /// Times are on the device clock from the sample that accepted the goal.
 pub fn simulate(apparatus: &Apparatus, force: f64, seed: u64) -> Result<Row, Error> {
     check_forces(&[force])?;
-    let mut rig = Rig::new(apparatus, 1000.0, 0.008, seed)?;
+    let mut rig = Rig::new(apparatus, SAMPLE_RATE, START_GAP, seed)?;
     // The device's clock starts with its first sample.
     rig.sample()?;
     let t0 = rig.view().time;
@@ -154,7 +160,7 @@ pub fn simulate(apparatus: &Apparatus, force: f64, seed: u64) -> Result<Row, Err
             return Err(Error::Refused(format!("{other:?}")));
         }
     }
-    let samples = |s: f64| (s * 1000.0).round() as u64;
+    let samples = |s: f64| (s * SAMPLE_RATE).round() as u64;
     let mut time_to_force = None;
     let mut finished = false;
     for _ in 0..samples(RESULT_LIMIT) {

@@ -218,10 +218,12 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
         Command::Figures(a) => {
             a.models.gripper = models;
             a.gripper = named_rig(l);
+            a.gains = gains;
         }
         Command::Report(a) => {
             a.models.gripper = models;
             a.gripper = named_rig(l);
+            a.gains = gains;
         }
         Command::Virtual(a) => a.apparatus.gripper = rig,
         Command::Device(DeviceArgs {

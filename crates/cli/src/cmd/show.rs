@@ -136,6 +136,7 @@ fn check_targets(paths: &[PathBuf], force: bool) -> Result<()> {
 fn options(
     models: &crate::args::ModelArgs,
     gripper: &Option<(String, Box<piezogrip_plant::Apparatus>)>,
+    gains: Option<(f64, f64)>,
 ) -> Result<FigureOptions> {
     let (plant, rate_sensor) = models.models()?;
     let mut o = FigureOptions {
@@ -148,11 +149,14 @@ fn options(
         o.apparatus = Some((**apparatus).clone());
         o.gripper = Some(name.clone());
     }
+    if let Some((gain, rate_gain)) = gains {
+        o.gains = piezogrip_thesis::Gains { gain, rate_gain };
+    }
     Ok(o)
 }
 
 pub fn figures_cmd(a: FiguresArgs) -> Result<()> {
-    let opts = options(&a.models, &a.gripper)?;
+    let opts = options(&a.models, &a.gripper, a.gains)?;
     check_dir(&a.out)?;
     let pb = progress(8, "computing figures");
     let set =
@@ -214,7 +218,7 @@ pub fn figures_cmd(a: FiguresArgs) -> Result<()> {
 }
 
 pub fn report_cmd(a: ReportArgs) -> Result<()> {
-    let opts = options(&a.models, &a.gripper)?;
+    let opts = options(&a.models, &a.gripper, a.gains)?;
     check_dir(&a.out)?;
     let target = a.out.join("report.html");
     check_targets(std::slice::from_ref(&target), a.force)?;

@@ -55,9 +55,21 @@ fn problem(a: &TuneArgs) -> Result<Problem> {
             ObjectiveFlag::Iae => Objective::Iae,
         },
         constraints,
-        bounds: GainBox {
-            gain: range2("--gain", &a.gain)?,
-            rate_gain: range2("--rate-gain", &a.rate_gain)?,
+        bounds: {
+            // The gripper's default box (shared with the dashboard's tuner); a flag replaces
+            // its side.
+            let (k, l) = a.loop_kind.gains(None, None);
+            let default = GainBox::default_for(k, l);
+            GainBox {
+                gain: match &a.gain {
+                    Some(s) => range2("--gain", s)?,
+                    None => default.gain,
+                },
+                rate_gain: match &a.rate_gain {
+                    Some(s) => range2("--rate-gain", s)?,
+                    None => default.rate_gain,
+                },
+            }
         },
         step_info: Default::default(),
     };
@@ -117,9 +129,49 @@ fn outcome_json(o: &Outcome) -> serde_json::Value {
         "settling_time": o.best.settling_time,
         "overshoot": o.best.overshoot,
         "iae": o.best.iae,
+        "edges": edge_names(&o.edges),
         "constraints": constraints,
         "evaluations": o.evaluations,
     })
+}
+
+fn edge_names(edges: &[piezogrip_tune::BoxEdge]) -> Vec<&'static str> {
+    edges.iter().map(|e| e.name()).collect()
+}
+
+/// A tune that found nothing, as JSON (docs/json.md): the message, the binding constraints and
+/// the closest point with its edges.
+fn error_json(e: &TuneError) -> serde_json::Value {
+    match e {
+        TuneError::Infeasible {
+            closest,
+            violated,
+            binding,
+            closest_edges,
+        } => json!({
+            "error": e.to_string(),
+            "violated": violated,
+            "binding": binding.iter().map(|b| json!({
+                "name": b.name,
+                "constraint": b.constraint,
+                "value": b.value,
+                "limit": b.limit,
+                "met_alone": b.met_alone,
+                "nearest": {
+                    "gain": b.nearest.gain,
+                    "rate_gain": b.nearest.rate_gain,
+                    "value": b.nearest_value,
+                    "edges": edge_names(&b.nearest_edges),
+                },
+            })).collect::<Vec<_>>(),
+            "closest": {
+                "gain": closest.gain,
+                "rate_gain": closest.rate_gain,
+                "edges": edge_names(closest_edges),
+            },
+        }),
+        other => json!({"error": other.to_string()}),
+    }
 }
 
 fn infeasible(e: TuneError) -> CliError {
@@ -344,7 +396,20 @@ pub fn tune(a: TuneArgs) -> Result<()> {
         None => search(p, &Linear(p), Settings::default(), Some(&tick)),
         Some(e) => search(p, e, Settings::default(), Some(&tick)),
     };
-    let best = run(&p).map_err(infeasible)?;
+    let best = match run(&p) {
+        Ok(b) => b,
+        Err(e) => {
+            pb.finish_and_clear();
+            // JSON output gets the same account as the message (what binds, where the closest
+            // point is) on stdout before the exit status says it failed.
+            if matches!(a.output.format, Format::Json | Format::Csv)
+                && matches!(e, TuneError::Infeasible { .. })
+            {
+                Sink::new(a.output.out.clone(), a.output.force).emit(&json(&error_json(&e))?)?;
+            }
+            return Err(infeasible(e));
+        }
+    };
     // The thesis's headline comparison: the best with ℓ = 0 under the same constraints.
     let p0 = p.proportional_only();
     let prop = run(&p0);
@@ -358,7 +423,7 @@ pub fn tune(a: TuneArgs) -> Result<()> {
                     v["proportional_only"] = outcome_json(o);
                     v["ratio"] = json!(objective(&o.best) / objective(&best.best));
                 }
-                Err(e) => v["proportional_only"] = json!({"error": e.to_string()}),
+                Err(e) => v["proportional_only"] = error_json(e),
             }
             json(&v)?
         }
@@ -388,9 +453,17 @@ pub fn tune(a: TuneArgs) -> Result<()> {
                 p.constraints.len()
             );
             s.push_str(&line("with rate feedback", &best.best));
+            let edge = |o: &Outcome| match piezogrip_tune::describe_edges(&o.edges).as_str() {
+                "" => String::new(),
+                e => format!(
+                    "  {e} of the search box: the box's optimum, a wider box may give a better one\n"
+                ),
+            };
+            s.push_str(&edge(&best));
             match &prop {
                 Ok(o) => {
                     s.push_str(&line("ℓ = 0 (proportional)", &o.best));
+                    s.push_str(&edge(o));
                     s.push_str(&format!(
                         "ratio (ℓ = 0 / optimum): {:.3} — the thesis's §4.1 Test 2 comparison, recomputed\n",
                         objective(&o.best) / objective(&best.best)

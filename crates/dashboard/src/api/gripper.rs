@@ -41,6 +41,8 @@ pub(super) async fn gripper_json(State(state): State<AppState>, RawQuery(q): Raw
                     "gain": g.gain,
                     "rate_gain": g.rate_gain,
                     "sample_rate": g.sample_rate,
+                    "tune_box": g.tune_box(),
+                    "thesis": g.is_thesis(),
                     "apparatus": g.apparatus.name,
                 }))
             },

@@ -36,22 +36,24 @@ const OVERSHOOT: Bounds = Bounds {
 fn tune_problem(p: &Params) -> Result<Problem> {
     let kind = p.loop_kind()?;
     let (plant, rate_sensor) = p.models()?;
-    let k0 = p.gain("gain_min", Some(50.0))?;
-    let k1 = p.gain("gain_max", Some(1200.0))?;
+    // The served gripper's default box (the CLI's `tune --gripper FILE` box).
+    let d = p.served().tune_box();
+    let k0 = p.gain("gain_min", Some(d.gain.0))?;
+    let k1 = p.gain("gain_max", Some(d.gain.1))?;
     if k1 < k0 {
         return Err(Error::bad(
             "gain_max",
-            p.raw("gain_max").unwrap_or("1200"),
+            p.raw("gain_max").unwrap_or_default(),
             format!("below gain_min = {k0}"),
             "gain_max ≥ gain_min",
         ));
     }
-    let l0 = p.number("rate_gain_min", Some(0.0), &RATE_GAIN)?;
-    let l1 = p.number("rate_gain_max", Some(80.0), &RATE_GAIN)?;
+    let l0 = p.number("rate_gain_min", Some(d.rate_gain.0), &RATE_GAIN)?;
+    let l1 = p.number("rate_gain_max", Some(d.rate_gain.1), &RATE_GAIN)?;
     if l1 < l0 {
         return Err(Error::bad(
             "rate_gain_max",
-            p.raw("rate_gain_max").unwrap_or("80"),
+            p.raw("rate_gain_max").unwrap_or_default(),
             format!("below rate_gain_min = {l0}"),
             "rate_gain_max ≥ rate_gain_min",
         ));
@@ -87,13 +89,37 @@ fn tune_problem(p: &Params) -> Result<Problem> {
     })
 }
 
+/// A binding constraint as JSON (the CLI's `tune --format json` shape, docs/json.md).
+pub(crate) fn binding_json(b: &piezogrip_tune::Binding) -> serde_json::Value {
+    json!({
+        "name": b.name,
+        "constraint": b.constraint,
+        "value": b.value,
+        "limit": b.limit,
+        "met_alone": b.met_alone,
+        "nearest": {
+            "gain": b.nearest.gain,
+            "rate_gain": b.nearest.rate_gain,
+            "value": b.nearest_value,
+            "edges": b.nearest_edges.iter().map(|e| e.name()).collect::<Vec<_>>(),
+        },
+    })
+}
+
 fn tune_error(e: piezogrip_tune::Error) -> Error {
     match e {
-        piezogrip_tune::Error::Infeasible { closest, violated } => Error::Infeasible {
+        piezogrip_tune::Error::Infeasible {
+            ref closest,
+            ref violated,
+            ref binding,
+            ref closest_edges,
+        } => Error::Infeasible {
             gain: closest.gain,
             rate_gain: closest.rate_gain,
             violated: violated.join(", "),
-            why: closest.describe_violation(),
+            binding: binding.iter().map(binding_json).collect(),
+            closest_edges: closest_edges.iter().map(|e| e.name()).collect(),
+            message: e.to_string(),
         },
         piezogrip_tune::Error::Invalid {
             name,
@@ -201,6 +227,7 @@ pub(super) async fn tune_json(State(state): State<AppState>, RawQuery(q): RawQue
                 "bounds": problem.bounds,
                 "constraints_asked": problem.constraints,
                 "best": outcome.best,
+                "edges": outcome.edges,
                 "constraints": outcome.constraints,
                 "evaluations": outcome.evaluations,
             }))
