@@ -4,7 +4,7 @@
 //! [controller], a flag still overriding).
 
 mod common;
-use common::{edit, fails, init, run, stdout};
+use common::{edit, fails, init, json, run, stdout};
 use std::io::{BufRead, Read, Write};
 use std::path::Path;
 
@@ -285,4 +285,71 @@ fn simulate_grasp_runs_at_the_grippers_sample_rate_unless_told() {
     );
     let period = shortest_drive_interval(&csv);
     assert!((period - 1e-3).abs() < 1e-6, "{period}");
+}
+
+/// `simulate --scenario grasp --gripper F` runs the sequencer with the file's
+/// `tolerance_fraction` (issue 11: the five grasp fields reach every GraspConfig built from the
+/// file). With every-sample tolerance and hold band 3 N (wider than the 2.7 N target's whole
+/// error) and settle_time 0, the firmware's rule (`GraspConfig::tolerance_fraction`: Hold when
+/// the window's mean error is within the fraction of the target) makes a fraction of 0.99 hold
+/// at the first ForceControl sample — the error at contact, under 2.7 N, is below 0.99 × 2.7 N —
+/// while 0.01 must wait for the force to come within 27 mN of the target.
+#[test]
+fn simulate_grasp_takes_the_files_tolerance_fraction() {
+    let d = tempfile::tempdir().unwrap();
+    let p = init(d.path());
+    let g = p.to_str().unwrap();
+    edit(&p, "tolerance = 0.1", "tolerance = 3.0");
+    edit(&p, "hold_band = 0.3", "hold_band = 3.0");
+    edit(&p, "settle_time = 0.05", "settle_time = 0.0");
+    let hold_after_force_control = |fraction: &str, hold: &str| {
+        let text = std::fs::read_to_string(&p).unwrap();
+        let text = set_line(&text, "tolerance_fraction", fraction);
+        let text = set_line(&text, "hold_fraction", hold);
+        std::fs::write(&p, text).unwrap();
+        let j = json(&[
+            "--gripper",
+            g,
+            "simulate",
+            "--scenario",
+            "grasp",
+            "--t-end",
+            "2.0",
+            "--format",
+            "json",
+        ]);
+        let tr = j["transitions"].as_array().unwrap();
+        let at = |state: &str| {
+            tr.iter()
+                .find(|t| t["state"] == state)
+                .and_then(|t| t["time"].as_f64())
+                .unwrap_or_else(|| panic!("no {state} in {j}"))
+        };
+        at("Hold") - at("ForceControl")
+    };
+    let wide = hold_after_force_control("0.99", "0.995");
+    assert!(
+        wide <= 2.5e-3,
+        "Hold {wide} s after ForceControl at fraction 0.99"
+    );
+    let tight = hold_after_force_control("0.01", "0.015");
+    assert!(
+        tight > 10e-3,
+        "Hold {tight} s after ForceControl at fraction 0.01"
+    );
+}
+
+/// `key = value` set on the line that starts with `key =` (the template's layout).
+fn set_line(text: &str, key: &str, value: &str) -> String {
+    text.lines()
+        .map(|l| {
+            if l.starts_with(&format!("{key} =")) {
+                format!("{key} = {value}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
 }

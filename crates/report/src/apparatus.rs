@@ -441,9 +441,12 @@ pub fn grasp_figure(g: &GraspRun) -> NamedFigure {
         "grasp",
         "§5.2.1",
         &format!(
-            "Approach, contact from the rate spike ({} after the jaw touched, at {:.2} N), force control, hold with the motor off, release.",
-            g.latency
-                .map_or("—".into(), |l| format!("{:.2} ms", l * 1e3)),
+            "Approach, contact from the rate spike ({}, at {:.2} N), force control, hold with the motor off, release.",
+            match g.latency {
+                Some(l) if l < 0.0 => format!("{:.2} ms before the jaw touched", -l * 1e3),
+                Some(l) => format!("{:.2} ms after the jaw touched", l * 1e3),
+                None => "no touch recorded".into(),
+            },
             g.force_at_detection.unwrap_or(f64::NAN)
         ),
         fig.into(),

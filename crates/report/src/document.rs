@@ -90,9 +90,12 @@ fn models_paragraphs(opts: &FigureOptions) -> Vec<String> {
 
 /// The tuning section's paragraph and table; a tune that fails says so instead of a row.
 fn tuning(opts: &FigureOptions) -> (Vec<String>, Table) {
+    // The gripper's default box, as `piezogrip tune --gripper FILE` searches (the thesis's for
+    // the Rhino XR-1's K = 300, ℓ = 25).
     let p = Problem {
         plant: opts.plant.clone(),
         rate_sensor: opts.rate_sensor.clone(),
+        bounds: piezogrip_tune::GainBox::default_for(opts.gains.gain, opts.gains.rate_gain),
         ..Problem::thesis()
     };
     let mono = Problem {
@@ -392,12 +395,16 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
                     }
                 ),
                 format!(
-                    "The grasp sequencer (K = {}, ℓ = {}) ran {} from {} mm open; it declared contact {} after the jaw touched, at {} — before the force built — and raised reached_goal = {}.",
+                    "The grasp sequencer (K = {}, ℓ = {}) ran {} from {} mm open; it declared contact {}, at {} — before the force built — and raised reached_goal = {}.",
                     d.gains.gain,
                     d.gains.rate_gain,
                     g.transitions.iter().map(|t| t.state.as_str()).collect::<Vec<_>>().join(" → "),
                     d.grasp_options.gap * 1e3,
-                    g.latency.map_or("—".into(), |l| format!("{:.2} ms", l * 1e3)),
+                    match g.latency {
+                        Some(l) if l < 0.0 => format!("{:.2} ms before the jaw touched (on the rate signal of the approach)", -l * 1e3),
+                        Some(l) => format!("{:.2} ms after the jaw touched", l * 1e3),
+                        None => "— (no touch recorded)".into(),
+                    },
                     g.force_at_detection.map_or("—".into(), |f| format!("{f:.3} N")),
                     g.reached_goal
                 ),

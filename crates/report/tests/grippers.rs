@@ -121,6 +121,10 @@ fn a_gripper_with_its_own_apparatus_gets_its_own_numbers() {
         "The grasp sequencer (K = 150, ℓ = 10) ran".to_string(),
         format!("from {gap_mm} mm open"),
         "Force step against sample rate (K = 150, ℓ = 10)".to_string(),
+        // The tuning box is the gripper's (tune --gripper's): the thesis's 50..1200, 0..80
+        // scaled from K = 300, ℓ = 25 to K = 150, ℓ = 10 by the documented rule — 25..600, and ℓ
+        // to 3.2 × max(10, 150/12 = 12.5) = 40.
+        "K ∈ 25..600, ℓ ∈ 0..40".to_string(),
         // The impact test at the gripper's gains.
         "K = 150, ℓ = 10".to_string(),
         format!("on {}, one trace per object stiffness", app.name),

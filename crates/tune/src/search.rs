@@ -161,6 +161,9 @@ impl Binding {
         );
         if self.met_alone {
             format!("{} (met alone at {at})", self.constraint)
+        } else if self.name == "monotonic" {
+            // A flag has no nearer and farther: every point searched is simply not monotonic.
+            format!("{} binds: no gains searched meet it", self.constraint)
         } else {
             format!(
                 "{} binds: no gains searched meet it (nearest {} at {at})",
