@@ -24,12 +24,13 @@ fn infeasible_text(
         alone.join("; ")
     } else if !binding.is_empty() {
         format!(
-            "each constraint is met somewhere in the box, never all at once: {} bind together",
+            "no one constraint is out of reach (each is met somewhere in the box), but not all at once: {} {} violated at the closest point",
             binding
                 .iter()
                 .map(|b| b.constraint.as_str())
                 .collect::<Vec<_>>()
-                .join(" and ")
+                .join(" and "),
+            if binding.len() == 1 { "is" } else { "are" }
         )
     } else {
         violated.join(", ")
