@@ -76,16 +76,26 @@ fn models_paragraphs(opts: &FigureOptions) -> Vec<String> {
             label(*rs == piezogrip_thesis::rate_sensor(), "4")
         ),
         format!(
-            "The plant is type {plant_type} with relative degree {relative_degree}{eq2}; {sensor}. Loop signals are volts at the adder (22 mV/N)."
+            "The plant is type {plant_type} with relative degree {relative_degree}{eq2}; {sensor}. Loop signals are volts at the adder{}.",
+            match &opts.apparatus {
+                Some(a) => format!(
+                    " ({:.1} mV/N on this apparatus)",
+                    a.adder_volts_per_newton() * 1e3
+                ),
+                None => String::new(),
+            }
         ),
     ]
 }
 
 /// The tuning section's paragraph and table; a tune that fails says so instead of a row.
 fn tuning(opts: &FigureOptions) -> (Vec<String>, Table) {
+    // The gripper's default box, as `piezogrip tune --gripper FILE` searches (the thesis's for
+    // the Rhino XR-1's K = 300, ℓ = 25).
     let p = Problem {
         plant: opts.plant.clone(),
         rate_sensor: opts.rate_sensor.clone(),
+        bounds: piezogrip_tune::GainBox::default_for(opts.gains.gain, opts.gains.rate_gain),
         ..Problem::thesis()
     };
     let mono = Problem {
@@ -103,7 +113,10 @@ fn tuning(opts: &FigureOptions) -> (Vec<String>, Table) {
     ];
     let row = |name: &str, o: &piezogrip_tune::Result<Outcome>| match o {
         Ok(o) => vec![
-            name.to_string(),
+            match piezogrip_tune::describe_edges(&o.edges).as_str() {
+                "" => name.to_string(),
+                e => format!("{name} (optimum {e} of the box)"),
+            },
             format!("{:.2}", o.best.gain),
             format!("{:.3}", o.best.rate_gain),
             format!("{:.2} ms", o.best.rise_time * 1e3),
@@ -382,9 +395,16 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
                     }
                 ),
                 format!(
-                    "The grasp sequencer ran {} from 8 mm open; it declared contact {} after the jaw touched, at {} — before the force built — and raised reached_goal = {}.",
+                    "The grasp sequencer (K = {}, ℓ = {}) ran {} from {} mm open; it declared contact {}, at {} — before the force built — and raised reached_goal = {}.",
+                    d.gains.gain,
+                    d.gains.rate_gain,
                     g.transitions.iter().map(|t| t.state.as_str()).collect::<Vec<_>>().join(" → "),
-                    g.latency.map_or("—".into(), |l| format!("{:.2} ms", l * 1e3)),
+                    d.grasp_options.gap * 1e3,
+                    match g.latency {
+                        Some(l) if l < 0.0 => format!("{:.2} ms before the jaw touched (on the rate signal of the approach)", -l * 1e3),
+                        Some(l) => format!("{:.2} ms after the jaw touched", l * 1e3),
+                        None => "— (no touch recorded)".into(),
+                    },
                     g.force_at_detection.map_or("—".into(), |f| format!("{f:.3} N")),
                     g.reached_goal
                 ),
@@ -407,6 +427,7 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
             opts.apparatus
                 .as_ref()
                 .unwrap_or(&piezogrip_plant::Apparatus::rhino_xr1()),
+            opts.gains,
             &render,
         )?);
     }
