@@ -429,7 +429,7 @@ fn sweep<'py>(
     let mut all: Vec<Metrics> = Vec::with_capacity(ks.len() * ls.len());
     for chunk in ks.chunks(rows_per_chunk) {
         let (p, ls) = (&p, &ls);
-        let part = py.detach(move || piezogrip_tune::sweep(p, chunk, ls, None));
+        let part = py.detach(move || piezogrip_tune::sweep_linear(p, chunk, ls, None));
         all.extend(part);
         py.check_signals()?;
     }

@@ -72,6 +72,31 @@ def test_sweep_matches_python_control_on_the_same_loop():
             assert abs(s["overshoot"][i, j] - c["Overshoot"]) <= 1e-3
 
 
+def test_sweep_reports_unstable_points_as_python_control_sees_them():
+    # The fast sweep path hands unstable points to the full evaluation: at K = 1200 without rate
+    # feedback the Fig. 1 loop has a right-half-plane pair (python-control's poles say so), with
+    # ℓ = 10 it is stable again. Every point: stable exactly when python-control's poles are all
+    # in the open left half-plane; NaN metrics and a reason where unstable.
+    gains = np.array([300.0, 1000.0, 1200.0, 1500.0])
+    rates = np.array([0.0, 0.5, 2.0, 10.0, 40.0])
+    s = pg.sweep(gains, rates)
+    g, r = pg.thesis_plant(), pg.thesis_rate_sensor()
+    cg, cr = ct.tf(g.num, g.den), ct.tf(r.num, r.den)
+    seen_unstable = False
+    for i, k in enumerate(gains):
+        for j, l in enumerate(rates):
+            loop = ct.feedback(k * cg, 1 + l * cr)
+            stable = bool(np.all(np.real(ct.poles(loop)) < 0))
+            assert s["stable"][i, j] == stable, (k, l)
+            if not stable:
+                seen_unstable = True
+                assert np.isnan(s["rise_time"][i, j]) and np.isnan(s["iae"][i, j])
+                assert "unstable" in s["failure"][i][j]
+            else:
+                assert s["failure"][i][j] is None and np.isfinite(s["rise_time"][i, j])
+    assert seen_unstable
+
+
 def test_tune_beats_a_brute_force_grid():
     best = pg.tune()
     assert best["metrics"]["overshoot"] <= 1e-6

@@ -1,6 +1,7 @@
 //! Speed targets of issues 2 and 5 on the linear model:
 //! - a 100 × 100 grid of (K, ℓ) closed loops with StepInfo each, K in 50..1200, ℓ in 0..80, on
-//!   2 cores: ≤ 0.5 s (python-control: about 20 minutes);
+//!   2 cores: ≤ 0.5 s (python-control: about 20 minutes); issue 14 asks ≥ 5,000× python-control
+//!   for the Python sweep, which takes [`sweep_linear`] (also timed on one thread: CPU per point);
 //! - a linear tune over the same box with zero overshoot: ≤ 50 ms;
 //! - a 1,000-sample robust linear tune (±10 %, 95 %): ≤ 5 s;
 //! - a 20 × 20 apparatus sweep of 1 s impact tests: ≤ 10 s on 2 cores.
@@ -29,6 +30,21 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("sweep_100x100", |b| {
         b.iter(|| black_box(sweep(&Linear(&p), &ks, &ls, None)))
+    });
+    // The same grid on the fast path (issue 14: the Python sweep; same metrics to rounding).
+    g.bench_function("sweep_linear_100x100", |b| {
+        b.iter(|| black_box(sweep_linear(&p, &ks, &ls, None)))
+    });
+    // One core, for the CPU time per point.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    g.bench_function("sweep_100x100_1thread", |b| {
+        b.iter(|| one.install(|| black_box(sweep(&Linear(&p), &ks, &ls, None))))
+    });
+    g.bench_function("sweep_linear_100x100_1thread", |b| {
+        b.iter(|| one.install(|| black_box(sweep_linear(&p, &ks, &ls, None))))
     });
     g.bench_function("tune_zero_overshoot", |b| {
         b.iter(|| black_box(tune_linear(&p).unwrap()))

@@ -4,7 +4,8 @@
 //! overshoot; it found its gains by hand (§4.1). This crate finds them: [`Problem`] states the
 //! objective, the composable [`Constraint`]s and the box of (K, ℓ); [`search`] finds the
 //! constrained optimum on the edge of the feasible set (see [`search`](crate::search) for the
-//! method); [`sweep`] evaluates a grid in parallel for maps. Evaluation is behind the
+//! method); [`sweep`] evaluates a grid in parallel for maps, and [`sweep_linear`] does so on the
+//! linear model at less cost per point (continued roots, no allocation per point; see [`fast`]). Evaluation is behind the
 //! [`Evaluator`] trait, so the linear model ([`Linear`]) and the simulated apparatus share one
 //! search.
 #![forbid(unsafe_code)]
@@ -12,6 +13,7 @@
 pub mod apparatus;
 pub mod error;
 pub mod eval;
+pub mod fast;
 pub mod problem;
 pub mod robust;
 pub mod search;
@@ -20,6 +22,7 @@ pub mod sweep;
 pub use apparatus::{ApparatusEval, Test, sample_apparatus};
 pub use error::{Error, Result};
 pub use eval::{Metrics, evaluate};
+pub use fast::sweep_linear;
 pub use problem::{Constraint, GainBox, Objective, Problem};
 pub use robust::{
     Distribution, RobustOutcome, RobustProblem, Uncertainty, sample_plants, tune_robust,
