@@ -438,6 +438,42 @@ pub struct SlipContact {
     dropped: bool,
     rng: ChaCha8Rng,
     last: SlipReadings,
+    /// Per pad, the spring forces and sums of a stuck step taken at rest (see [`Memo`]).
+    memo: [Memo; 2],
+    /// The bits of `z` and `v` at the start of the previous step.
+    previous_zv: (u64, u64),
+}
+
+/// A stuck pad's spring forces `k_e (z − anchor_i) + c_e v` depend only on `z`, `v` and the
+/// anchors, which only a sliding step moves: while `z` and `v` have the same bits as when they
+/// were computed (the object at rest: on the table before the lift), the forces, the pad's sum
+/// and the running total (from the same total before the pad) are those bits again, and only the
+/// break test against the present normal force is redone. Kept only from a step that starts
+/// where the previous one started (a moving object would never use it, and storing it costs);
+/// invalidated whenever the pad takes the general (sliding) path.
+#[derive(Debug, Clone, Copy)]
+struct Memo {
+    valid: bool,
+    z: u64,
+    v: u64,
+    total_in: u64,
+    f: [f64; MAX_ELEMENTS],
+    sum: f64,
+    total_out: f64,
+}
+
+impl Default for Memo {
+    fn default() -> Self {
+        Self {
+            valid: false,
+            z: 0,
+            v: 0,
+            total_in: 0,
+            f: [0.0; MAX_ELEMENTS],
+            sum: 0.0,
+            total_out: 0.0,
+        }
+    }
 }
 
 impl SlipContact {
@@ -470,6 +506,8 @@ impl SlipContact {
             dropped: false,
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5_11b),
             last: SlipReadings::default(),
+            memo: [Memo::default(); 2],
+            previous_zv: (1, 1),
         })
     }
 
@@ -503,14 +541,22 @@ impl SlipContact {
         } else {
             arm.lifted.clamp(0.0, 1.0)
         };
-        let load = p.mass * (p.gravity + arm.acceleration) * lifted + self.pull.value(time);
+        // (No call for the common case of no pull: `value` would return 0.)
+        let pull = match self.pull {
+            PullProfile::None => 0.0,
+            _ => self.pull.value(time),
+        };
+        let load = p.mass * (p.gravity + arm.acceleration) * lifted + pull;
         let normal = if normal_force.is_finite() {
             normal_force.max(0.0)
         } else {
             0.0
         };
         let (z, v) = (self.z, self.v);
-        let mut total = 0.0;
+        let zv = (z.to_bits(), v.to_bits());
+        let at_rest = zv == self.previous_zv;
+        self.previous_zv = zv;
+        let mut total: f64 = 0.0;
         let mut pad_force = [0.0; 2];
         let mut sliding = [0u8; 2];
         let speed = v.abs();
@@ -542,21 +588,73 @@ impl SlipContact {
             // those of the general loop below, summed in the same order (the same bits); only
             // the branches are gone.
             if !self.dropped && self.last.sliding[pad] == 0 {
-                let cv = self.c_e * v;
-                let mut f = [0.0; MAX_ELEMENTS];
-                let mut breaks = false;
-                let elements = f.iter_mut().zip(&self.anchor[pad]).zip(&self.w);
-                for ((f, anchor), w) in elements.take(self.n) {
-                    *f = self.k_e * (z - anchor) + cv;
-                    breaks |= f.abs() > mu_s * (normal * w);
-                }
-                if !breaks {
-                    for &f in &f[..self.n] {
-                        pad_force[pad] += f;
-                        total += f;
+                let m = &self.memo[pad];
+                if m.valid
+                    && m.z == z.to_bits()
+                    && m.v == v.to_bits()
+                    && m.total_in == total.to_bits()
+                {
+                    // The same forces as the memo's (its docs): only the break test again.
+                    let mut breaks = false;
+                    for (f, w) in m.f.iter().zip(&self.w).take(self.n) {
+                        breaks |= f.abs() > mu_s * (normal * w);
                     }
-                    continue;
+                    if !breaks {
+                        pad_force[pad] = m.sum;
+                        total = m.total_out;
+                        continue;
+                    }
+                } else {
+                    let cv = self.c_e * v;
+                    let (anchor, w) = (&self.anchor[pad], &self.w);
+                    // A fixed element count (the default 8, or 4 or 16) unrolls and vectorizes
+                    // the per-element work; the arithmetic per element is the same.
+                    let mut f = [0.0; MAX_ELEMENTS];
+                    let breaks = match self.n {
+                        4 => stuck_forces::<4>(&mut f, self.k_e, z, cv, anchor, w, mu_s, normal),
+                        8 => stuck_forces::<8>(&mut f, self.k_e, z, cv, anchor, w, mu_s, normal),
+                        16 => stuck_forces::<16>(&mut f, self.k_e, z, cv, anchor, w, mu_s, normal),
+                        n => {
+                            let mut breaks = false;
+                            let elements = f.iter_mut().zip(anchor).zip(w);
+                            for ((f, anchor), w) in elements.take(n) {
+                                *f = self.k_e * (z - anchor) + cv;
+                                breaks |= f.abs() > mu_s * (normal * w);
+                            }
+                            breaks
+                        }
+                    };
+                    if !breaks {
+                        let total_in = total;
+                        for &f in &f[..self.n] {
+                            pad_force[pad] += f;
+                            total += f;
+                        }
+                        if at_rest {
+                            self.memo[pad] = Memo {
+                                valid: true,
+                                z: zv.0,
+                                v: zv.1,
+                                total_in: total_in.to_bits(),
+                                f,
+                                sum: pad_force[pad],
+                                total_out: total,
+                            };
+                        }
+                        continue;
+                    }
                 }
+            }
+            self.memo[pad].valid = false;
+            if self.dropped {
+                // Let go: every element's force is 0 (the sums stay +0) and the stuck flags are
+                // frozen, so the general loop below would only count the sliding elements.
+                let k = self.stuck[pad][..self.n].iter().filter(|&&s| !s).count();
+                sliding[pad] = k as u8;
+                if k > 0 {
+                    self.slid[pad] += speed * dt;
+                }
+                continue;
             }
             let mut mu_k = f64::NAN;
             let mut any_slid = false;
@@ -623,6 +721,31 @@ impl SlipContact {
         };
         &self.last
     }
+}
+
+/// The spring forces `k_e (z − anchor_i) + cv` of the first `N` elements of a stuck pad (into
+/// `f`) and whether any exceeds its static limit `μ_s (N w_i)` (the general loop's arithmetic, element by
+/// element).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn stuck_forces<const N: usize>(
+    f: &mut [f64; MAX_ELEMENTS],
+    k_e: f64,
+    z: f64,
+    cv: f64,
+    anchor: &[f64; MAX_ELEMENTS],
+    w: &[f64; MAX_ELEMENTS],
+    mu_s: f64,
+    normal: f64,
+) -> bool {
+    let mut breaks = false;
+    if let (Some(a), Some(w)) = (anchor.first_chunk::<N>(), w.first_chunk::<N>()) {
+        for i in 0..N {
+            f[i] = k_e * (z - a[i]) + cv;
+            breaks |= f[i].abs() > mu_s * (normal * w[i]);
+        }
+    }
+    breaks
 }
 
 #[cfg(test)]

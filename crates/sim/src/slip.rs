@@ -501,7 +501,8 @@ pub fn run_slip(apparatus: &Apparatus, opts: &SlipOptions, record: bool) -> Resu
                 }
             }
         }
-        if tick(&mut record_phase, record_every) && record {
+        // (The record clock only matters when recording.)
+        if record && tick(&mut record_phase, record_every) {
             rows.push(SlipRow {
                 time,
                 force: r.force,
