@@ -251,16 +251,16 @@ impl Plant {
     /// below 100 A, jaw within a metre).
     #[inline]
     pub fn is_sane(&self) -> bool {
-        let v = [
-            self.armature.i,
-            self.gear.theta,
-            self.gear.omega,
-            self.jaw.x,
-            self.jaw.v,
-            self.contact.y_d,
-            self.contact.force,
-        ];
-        v.iter().all(|x| x.is_finite())
+        // `x · 0` is ±0 for a finite `x` and NaN otherwise, so the sum is 0 exactly when every
+        // state is finite (one comparison instead of seven, on every step).
+        let zero = self.armature.i * 0.0
+            + self.gear.theta * 0.0
+            + self.gear.omega * 0.0
+            + self.jaw.x * 0.0
+            + self.jaw.v * 0.0
+            + self.contact.y_d * 0.0
+            + self.contact.force * 0.0;
+        zero == 0.0
             && self.gear.omega.abs() < 1e5
             && self.armature.i.abs() < 100.0
             && self.jaw.x.abs() < 1.0
@@ -344,6 +344,28 @@ impl Plant {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_non_finite_state_is_not_sane() {
+        let app = Apparatus::rhino_xr1();
+        let fresh = Plant::new(&app, Initial::Open { gap: 0.008 }, 0).unwrap();
+        assert!(fresh.is_sane());
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for field in 0..7 {
+                let mut p = fresh.clone();
+                match field {
+                    0 => p.armature.i = bad,
+                    1 => p.gear.theta = bad,
+                    2 => p.gear.omega = bad,
+                    3 => p.jaw.x = bad,
+                    4 => p.jaw.v = bad,
+                    5 => p.contact.y_d = bad,
+                    _ => p.contact.force = bad,
+                }
+                assert!(!p.is_sane(), "state {field} = {bad}");
+            }
+        }
+    }
 
     #[test]
     fn incremental_elastic_coordinate_tracks_the_closed_form() {
