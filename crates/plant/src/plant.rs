@@ -251,16 +251,16 @@ impl Plant {
     /// below 100 A, jaw within a metre).
     #[inline]
     pub fn is_sane(&self) -> bool {
-        // `x · 0` is ±0 for a finite `x` and NaN otherwise, so the sum is 0 exactly when every
-        // state is finite (one comparison instead of seven, on every step).
-        let zero = self.armature.i * 0.0
-            + self.gear.theta * 0.0
-            + self.gear.omega * 0.0
-            + self.jaw.x * 0.0
-            + self.jaw.v * 0.0
-            + self.contact.y_d * 0.0
-            + self.contact.force * 0.0;
-        zero == 0.0
+        let v = [
+            self.armature.i,
+            self.gear.theta,
+            self.gear.omega,
+            self.jaw.x,
+            self.jaw.v,
+            self.contact.y_d,
+            self.contact.force,
+        ];
+        v.iter().all(|x| x.is_finite())
             && self.gear.omega.abs() < 1e5
             && self.armature.i.abs() < 100.0
             && self.jaw.x.abs() < 1.0
