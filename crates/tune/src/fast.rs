@@ -178,7 +178,11 @@ impl Shared {
             dgdr: (dg * dr).coeffs().to_vec(),
             ngdr: (ng * dr).coeffs().to_vec(),
             ngnr: (ng * nr).coeffs().to_vec(),
-            fig1: matches!(problem.kind, LoopKind::Fig1),
+            // Exhaustive: a new loop needs its own affine form here.
+            fig1: match problem.kind {
+                LoopKind::Fig1 => true,
+                LoopKind::Fig23 => false,
+            },
             lo: problem.step_info.rise_limits.0,
             hi: problem.step_info.rise_limits.1,
             band: problem.step_info.settling_band,
