@@ -346,6 +346,28 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_non_finite_state_is_not_sane() {
+        let app = Apparatus::rhino_xr1();
+        let fresh = Plant::new(&app, Initial::Open { gap: 0.008 }, 0).unwrap();
+        assert!(fresh.is_sane());
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for field in 0..7 {
+                let mut p = fresh.clone();
+                match field {
+                    0 => p.armature.i = bad,
+                    1 => p.gear.theta = bad,
+                    2 => p.gear.omega = bad,
+                    3 => p.jaw.x = bad,
+                    4 => p.jaw.v = bad,
+                    5 => p.contact.y_d = bad,
+                    _ => p.contact.force = bad,
+                }
+                assert!(!p.is_sane(), "state {field} = {bad}");
+            }
+        }
+    }
+
+    #[test]
     fn incremental_elastic_coordinate_tracks_the_closed_form() {
         // 1 s at full drive from 8 mm open: the jaw hits the object and squeezes it to the clutch.
         let app = Apparatus::rhino_xr1();

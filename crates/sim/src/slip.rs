@@ -690,7 +690,8 @@ pub fn run_slip_with<F: SlipFirmware>(
             burst_time.push(time);
             burst_truly.push(time - last_sliding <= FALSE_ALARM_WINDOW);
         }
-        if tick(&mut record_phase, record_every) && record {
+        // (The record clock only matters when recording.)
+        if record && tick(&mut record_phase, record_every) {
             row_patch.push((rows.len(), burst_film.len()));
             rows.push(SlipRow {
                 time,
