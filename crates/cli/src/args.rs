@@ -1218,6 +1218,10 @@ pub struct VirtualArgs {
         allow_hyphen_values = true
     )]
     pub pil_timeout: f64,
+    /// The --gripper file's firmware configuration (sample rate, controller, grasp settings),
+    /// set before the command runs.
+    #[arg(skip)]
+    pub gripper_firmware: Option<(f64, Box<piezogrip_firmware::GraspConfig>)>,
 }
 
 /// `device`.

@@ -565,6 +565,7 @@ fn kind_name(k: CommandKind) -> &'static str {
         CommandKind::Place => "Place",
         CommandKind::Burst => "Burst",
         CommandKind::SlipBudget => "SlipBudget",
+        CommandKind::ConfigureSequencer => "ConfigureSequencer",
     }
 }
 

@@ -151,7 +151,7 @@ pub struct GraspConfig {
     pub contact_blanking: Seconds<f32>,
     /// The force is "at the target" while every sample is within this, N, > 0, … Default 0.1 N
     /// (4.4 mV at the adder; 14 σ of the gauge's 7 mN noise, so a noisy sample never restarts
-    /// the settle window). Also the zone in which the integral action integrates.
+    /// the settle window).
     pub tolerance: Newtons<f32>,
     /// … and the mean force over the settle window is within this fraction of the target, in
     /// (0, 1). Default 0.01: half the 2 % force-accuracy contract (issue 13), and for a 0.5 N
@@ -167,8 +167,8 @@ pub struct GraspConfig {
     /// driven to zero. It integrates only within `tolerance` of the target and while the output
     /// is not saturated in the same direction (no windup on the approach), is bounded by
     /// `integral_limit`, is frozen (kept, still applied in Lift and Place) in Hold, Lift and
-    /// Place, and reset by every new goal. Default
-    /// 2000 V per N·s: 1 V within 0.1 s at 5 mN (1 % of 0.5 N).
+    /// Place, and reset by every new goal. Default 100 V per N·s: the 0.3 V the friction
+    /// needs within 0.1 s at a 30 mN error.
     pub integral_gain: f32,
     /// The integral integrates only while the force is within this of the target, N, > 0
     /// (not during the rise from contact, so it does not wind up there). Default 0.3 N.

@@ -25,12 +25,12 @@
 
 use crate::message::{
     Burst, Command, CommandKind, DeviceStatus, DriveOut, LinkError, MAX_BURST, Mode, Refusal,
-    Reply, Sample, Setup, SlipBudget, SlipDriveOut, SlipSetup, Telemetry,
+    Reply, Sample, SequencerSetup, Setup, SlipBudget, SlipDriveOut, SlipSetup, Telemetry,
 };
 use piezogrip_firmware::units::{Newtons, Volts};
 use piezogrip_firmware::{
-    Fault, ForceController, Grasp, GraspConfig, GraspState, Output, SensorReadings, SlipDetector,
-    SlipDetectorConfig, SlipGrasp, SlipGraspDetector,
+    Fault, ForceController, Grasp, GraspConfig, GraspState, Output, ReflexConfig, SensorReadings,
+    SlipDetector, SlipDetectorConfig, SlipGrasp, SlipGraspDetector,
 };
 
 /// A stopwatch bracketing each `update` (the image's SysTick; on a host, nothing).
@@ -90,6 +90,9 @@ pub struct Device {
     /// A burst has arrived since the last configuration.
     film_started: bool,
     slip_budget: SlipBudget,
+    /// The grasp sequencer's settings ([`Command::ConfigureSequencer`]; `None`: the firmware's
+    /// defaults), kept across configurations.
+    sequencer: Option<SequencerSetup>,
 }
 
 impl Default for Device {
@@ -130,6 +133,7 @@ impl Device {
                 update_ticks: 0,
                 period_max: 0,
             },
+            sequencer: None,
         }
     }
 
@@ -183,6 +187,7 @@ impl Device {
             Command::Burst(b) => return self.burst(&b, meter),
             Command::SlipBudget => return (Reply::SlipBudget(self.slip_budget), None),
             Command::ConfigureSlip(setup) => self.configure_slip(&setup),
+            Command::ConfigureSequencer(setup) => self.configure_sequencer(&setup),
             other => self.control(other),
         };
         match reply {
@@ -203,10 +208,11 @@ impl Device {
                 Core::Force(c)
             }
             Mode::Grasp => {
-                let grasp = Grasp::try_new(GraspConfig {
-                    controller: config,
-                    ..GraspConfig::default()
-                })
+                let grasp = Grasp::try_new(
+                    self.sequencer
+                        .unwrap_or_default()
+                        .grasp_config(config, ReflexConfig::default()),
+                )
                 .map_err(Refusal::from_error)?;
                 let detector = SlipDetector::try_new(SlipDetectorConfig::default())
                     .map_err(Refusal::from_error)?;
@@ -245,11 +251,11 @@ impl Device {
         let controller = *g.grasp.controller().config();
         let n = burst_len(controller.sample_period.0, &dc)
             .ok_or(Refusal::Invalid(Refusal::parameter("slip.sample_period")))?;
-        let grasp = Grasp::try_new(GraspConfig {
-            controller,
-            reflex,
-            ..GraspConfig::default()
-        })
+        let grasp = Grasp::try_new(
+            self.sequencer
+                .unwrap_or_default()
+                .grasp_config(controller, reflex),
+        )
         .map_err(Refusal::from_error)?;
         *g = SlipGrasp::new(grasp, detector, setup.detection);
         self.burst_len = n;
@@ -257,9 +263,30 @@ impl Device {
         Ok(())
     }
 
+    fn configure_sequencer(&mut self, setup: &SequencerSetup) -> Result<(), Refusal> {
+        let Core::Grasp(g) = &mut self.core else {
+            return Err(match self.core {
+                Core::Unconfigured => Refusal::NotConfigured,
+                _ => Refusal::WrongMode,
+            });
+        };
+        if !matches!(g.grasp.state(), GraspState::Open | GraspState::Stopped) {
+            return Err(Refusal::Busy);
+        }
+        let controller = *g.grasp.controller().config();
+        let grasp = Grasp::try_new(setup.grasp_config(controller, *g.grasp.reflex()))
+            .map_err(Refusal::from_error)?;
+        let detector = *g.detector.detector();
+        *g = SlipGrasp::new(grasp, detector, g.detector.detection());
+        self.sequencer = Some(*setup);
+        self.film_started = false;
+        Ok(())
+    }
+
     fn control(&mut self, cmd: Command) -> Result<(), Refusal> {
         use Command as C;
         let last = self.last_reading;
+        let sequencer = self.sequencer.unwrap_or_default();
         match (&mut self.core, cmd) {
             (Core::Unconfigured, _) => Err(Refusal::NotConfigured),
             (Core::Force(c), C::SetSetpoint { force }) => {
@@ -281,7 +308,7 @@ impl Device {
                     return Err(Refusal::Faulted(f.code()));
                 }
                 let idle = matches!(g.state(), GraspState::Open | GraspState::Stopped);
-                let mut config = grasp_config(g);
+                let mut config = grasp_config(&sequencer, g);
                 if idle {
                     config.approach_duty = approach_duty;
                     *g = Grasp::try_new(config).map_err(Refusal::from_error)?;
@@ -330,7 +357,7 @@ impl Device {
                     return Err(Refusal::Busy);
                 }
                 if let Core::Grasp(g) = core {
-                    let mut config = grasp_config(&g.grasp);
+                    let mut config = grasp_config(&sequencer, &g.grasp);
                     config.controller.supervisor.force_limit = Newtons(force_limit);
                     g.grasp = Grasp::try_new(config).map_err(Refusal::from_error)?;
                 }
@@ -363,7 +390,8 @@ impl Device {
                 | C::Stop
                 | C::ConfigureSlip(_)
                 | C::Burst(_)
-                | C::SlipBudget,
+                | C::SlipBudget
+                | C::ConfigureSequencer(_),
             ) => Ok(()),
         }
     }
@@ -627,12 +655,8 @@ fn burst_len(t: f32, d: &SlipDetectorConfig) -> Option<u8> {
 }
 
 /// The sequencer's configuration to rebuild it with (its controller and reflex kept).
-fn grasp_config(g: &Grasp) -> GraspConfig {
-    GraspConfig {
-        controller: *g.controller().config(),
-        reflex: *g.reflex(),
-        ..GraspConfig::default()
-    }
+fn grasp_config(sequencer: &SequencerSetup, g: &Grasp) -> GraspConfig {
+    sequencer.grasp_config(*g.controller().config(), *g.reflex())
 }
 
 fn controller_mut(core: &mut Core) -> Result<&mut ForceController, Refusal> {

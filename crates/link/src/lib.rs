@@ -35,7 +35,8 @@ pub use device::{Device, Meter, NoMeter};
 pub use frame::{Decoder, MAX_ENCODED, MAX_FRAME, encode};
 pub use message::{
     Burst, Command, CommandKind, DeviceStatus, DriveOut, GraspPhase, LawCode, LinkError, MAX_BURST,
-    Mode, Refusal, Reply, Sample, Setup, SlipBudget, SlipDriveOut, SlipSetup, Telemetry,
+    Mode, Refusal, Reply, Sample, SequencerSetup, Setup, SlipBudget, SlipDriveOut, SlipSetup,
+    Telemetry,
 };
 
 /// The protocol version carried in every frame's first byte. A frame with another version is

@@ -3,7 +3,7 @@
 
 use piezogrip_firmware::units::{Hertz, Newtons, Seconds, Volts};
 use piezogrip_firmware::{
-    ControllerConfig, Fault, GraspState, Law, ReflexConfig, SlipDetectorConfig,
+    ControllerConfig, Fault, GraspConfig, GraspState, Law, ReflexConfig, SlipDetectorConfig,
 };
 use serde::{Deserialize, Serialize};
 
@@ -255,6 +255,99 @@ impl SlipSetup {
     }
 }
 
+/// The grasp sequencer's settings ([`Command::ConfigureSequencer`]): the firmware's
+/// [`GraspConfig`] apart from its controller (set by [`Setup`]) and its reflex (by
+/// [`SlipSetup`]). Units and ranges as [`GraspConfig`] documents them.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SequencerSetup {
+    /// Closing duty during Approach, in (0, 1] (a [`Command::Grasp`]'s own duty overrides it).
+    pub approach_duty: f32,
+    /// Approach gives up after this long without contact, s.
+    pub approach_timeout: f32,
+    /// Contact at this force rate, N/s.
+    pub contact_force_rate: f32,
+    /// Backstop contact force, N.
+    pub contact_force: f32,
+    /// Rate spikes ignored at the start of Approach, s.
+    pub contact_blanking: f32,
+    /// Every sample within this of the target, N …
+    pub tolerance: f32,
+    /// … and the window's mean within this fraction of it …
+    pub tolerance_fraction: f32,
+    /// … for this long, s, before Hold.
+    pub settle_time: f32,
+    /// Integral action of ForceControl, V per N·s.
+    pub integral_gain: f32,
+    /// The integral integrates within this of the target, N.
+    pub integral_zone: f32,
+    /// Bound on the integral term, V.
+    pub integral_limit: f32,
+    /// ForceControl gives up after this long without settling, s.
+    pub force_timeout: f32,
+    /// Hold resumes regulation outside target ± this, N …
+    pub hold_band: f32,
+    /// … or when its filtered force leaves target ± this fraction of it.
+    pub hold_fraction: f32,
+    /// Opening duty during Release, in (0, 1].
+    pub release_duty: f32,
+    /// Release lasts this long, s.
+    pub release_time: f32,
+}
+
+impl Default for SequencerSetup {
+    fn default() -> Self {
+        Self::from_config(&GraspConfig::default())
+    }
+}
+
+impl SequencerSetup {
+    /// The sequencer's settings of `c`.
+    pub fn from_config(c: &GraspConfig) -> Self {
+        Self {
+            approach_duty: c.approach_duty,
+            approach_timeout: c.approach_timeout.0,
+            contact_force_rate: c.contact_force_rate,
+            contact_force: c.contact_force.0,
+            contact_blanking: c.contact_blanking.0,
+            tolerance: c.tolerance.0,
+            tolerance_fraction: c.tolerance_fraction,
+            settle_time: c.settle_time.0,
+            integral_gain: c.integral_gain,
+            integral_zone: c.integral_zone.0,
+            integral_limit: c.integral_limit.0,
+            force_timeout: c.force_timeout.0,
+            hold_band: c.hold_band.0,
+            hold_fraction: c.hold_fraction,
+            release_duty: c.release_duty,
+            release_time: c.release_time.0,
+        }
+    }
+
+    /// The sequencer's configuration: these settings around `controller` and `reflex`.
+    pub fn grasp_config(&self, controller: ControllerConfig, reflex: ReflexConfig) -> GraspConfig {
+        GraspConfig {
+            controller,
+            approach_duty: self.approach_duty,
+            approach_timeout: Seconds(self.approach_timeout),
+            contact_force_rate: self.contact_force_rate,
+            contact_force: Newtons(self.contact_force),
+            contact_blanking: Seconds(self.contact_blanking),
+            tolerance: Newtons(self.tolerance),
+            tolerance_fraction: self.tolerance_fraction,
+            settle_time: Seconds(self.settle_time),
+            integral_gain: self.integral_gain,
+            integral_zone: Newtons(self.integral_zone),
+            integral_limit: Volts(self.integral_limit),
+            force_timeout: Seconds(self.force_timeout),
+            hold_band: Newtons(self.hold_band),
+            hold_fraction: self.hold_fraction,
+            release_duty: self.release_duty,
+            release_time: Seconds(self.release_time),
+            reflex,
+        }
+    }
+}
+
 /// Host → device.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Command {
@@ -334,6 +427,10 @@ pub enum Command {
     Burst(Burst),
     /// Ask for the measured cost of the slip detector ([`Reply::SlipBudget`]).
     SlipBudget,
+    /// The grasp sequencer's own settings (the gripper file's `[controller.grasp]`), kept
+    /// across later [`Command::Configure`]s. Grasp mode, while the sequencer is idle (Open or
+    /// Stopped); refused with the parameter the firmware rejects.
+    ConfigureSequencer(SequencerSetup),
 }
 
 /// A command's name, for acknowledgements and refusals.
@@ -377,6 +474,8 @@ pub enum CommandKind {
     Burst,
     /// [`Command::SlipBudget`].
     SlipBudget,
+    /// [`Command::ConfigureSequencer`].
+    ConfigureSequencer,
 }
 
 impl Command {
@@ -402,6 +501,7 @@ impl Command {
             Command::Place => CommandKind::Place,
             Command::Burst(_) => CommandKind::Burst,
             Command::SlipBudget => CommandKind::SlipBudget,
+            Command::ConfigureSequencer(_) => CommandKind::ConfigureSequencer,
         }
     }
 }
@@ -564,7 +664,7 @@ pub enum Refusal {
 
 impl Refusal {
     /// Parameter names the firmware may reject, indexed by [`Refusal::Invalid`].
-    pub const PARAMETERS: [&'static str; 25] = [
+    pub const PARAMETERS: [&'static str; 40] = [
         "sample_period",
         "gain",
         "rate_gain",
@@ -591,6 +691,22 @@ impl Refusal {
         "reflex.factor",
         "reflex.step",
         "reflex.refractory",
+        // Appended: the sequencer ([`Command::ConfigureSequencer`]).
+        "approach_timeout",
+        "contact_force_rate",
+        "contact_force",
+        "contact_blanking",
+        "tolerance",
+        "tolerance_fraction",
+        "settle_time",
+        "integral_gain",
+        "integral_zone",
+        "integral_limit",
+        "force_timeout",
+        "hold_band",
+        "hold_fraction",
+        "release_duty",
+        "release_time",
     ];
 
     /// The index of `name` in [`Refusal::PARAMETERS`] (255: not in it).

@@ -39,10 +39,10 @@
 pub mod accuracy;
 
 use piezogrip_firmware::units::Seconds;
-use piezogrip_firmware::{ControllerConfig, Direction, Law};
+use piezogrip_firmware::{ControllerConfig, Direction, GraspConfig, Law};
 use piezogrip_link::{
     Command, CommandKind, Decoder, Device, DeviceStatus, GraspPhase, LinkError, MAX_ENCODED, Mode,
-    NoMeter, Refusal, Reply, Sample, Setup, encode,
+    NoMeter, Refusal, Reply, Sample, SequencerSetup, Setup, encode,
 };
 use piezogrip_plant::{Apparatus, Initial, Plant};
 use piezogrip_sim::controller::firmware_drive;
@@ -142,6 +142,24 @@ pub struct ServerOptions {
     pub allow_remote: bool,
     /// Write one line per connection, disconnection, link loss and bad frame burst to stderr.
     pub log: bool,
+    /// The device's controller (a gripper file's `[controller]`); `None`: [`setup_for`] the
+    /// apparatus. Its sample period is replaced by `sample_rate`'s.
+    pub setup: Option<Setup>,
+    /// The grasp sequencer's settings (a gripper file's `[controller.grasp]`); `None`: the
+    /// firmware's defaults.
+    pub sequencer: Option<SequencerSetup>,
+}
+
+impl ServerOptions {
+    /// These options serving a gripper's firmware configuration (a gripper file's
+    /// `[controller]`): its controller as far as [`Setup`] carries it, its grasp sequencer's
+    /// settings, and `sample_rate` (Hz).
+    pub fn with_firmware_config(mut self, sample_rate: f64, config: &GraspConfig) -> Self {
+        self.sample_rate = sample_rate;
+        self.setup = Some(Setup::from_config(Mode::Grasp, &config.controller));
+        self.sequencer = Some(SequencerSetup::from_config(config));
+        self
+    }
 }
 
 impl Default for ServerOptions {
@@ -156,6 +174,8 @@ impl Default for ServerOptions {
             max_clients: 64,
             allow_remote: false,
             log: false,
+            setup: None,
+            sequencer: None,
         }
     }
 }
@@ -325,7 +345,15 @@ impl Server {
                 expected: "at least 1".into(),
             });
         }
-        let rig = Rig::with_firmware(&o.apparatus, o.sample_rate, o.gap, o.seed, firmware)?;
+        let rig = Rig::configured(
+            &o.apparatus,
+            o.sample_rate,
+            o.gap,
+            o.seed,
+            firmware,
+            o.setup,
+            o.sequencer,
+        )?;
         let listener = TcpListener::bind(listen).map_err(|source| Error::Io {
             context: "cannot listen",
             source,
@@ -758,7 +786,23 @@ impl Rig {
         sample_rate: f64,
         gap: f64,
         seed: u64,
+        device: Box<dyn Firmware>,
+    ) -> Result<Self, Error> {
+        Self::configured(apparatus, sample_rate, gap, seed, device, None, None)
+    }
+
+    /// [`Rig::with_firmware`] with the device's controller `setup` (`None`: [`setup_for`] the
+    /// apparatus; its sample period replaced by `sample_rate`'s) and the grasp sequencer's
+    /// settings (`None`: the firmware's defaults), as a gripper file gives them. A setting the
+    /// firmware refuses is [`Error::Configure`], naming it.
+    pub fn configured(
+        apparatus: &Apparatus,
+        sample_rate: f64,
+        gap: f64,
+        seed: u64,
         mut device: Box<dyn Firmware>,
+        setup: Option<Setup>,
+        sequencer: Option<SequencerSetup>,
     ) -> Result<Self, Error> {
         apparatus.validate()?;
         let every = apparatus
@@ -779,15 +823,26 @@ impl Rig {
             });
         }
         let plant = Plant::new(apparatus, Initial::Open { gap }, seed)?;
-        let setup = setup_for(apparatus, sample_rate);
-        match device.command(Command::Configure(setup))?.0 {
-            Reply::Ack(_) => {}
-            Reply::Error(e) => return Err(Error::Configure(e)),
-            _ => {
-                return Err(Error::Configure(LinkError::Refused {
-                    command: CommandKind::Configure,
-                    reason: Refusal::Invalid(255),
-                }));
+        let setup = match setup {
+            Some(s) => Setup {
+                mode: Mode::Grasp,
+                sample_period: (1.0 / sample_rate) as f32,
+                ..s
+            },
+            None => setup_for(apparatus, sample_rate),
+        };
+        let mut commands = vec![Command::Configure(setup)];
+        commands.extend(sequencer.map(Command::ConfigureSequencer));
+        for cmd in commands {
+            match device.command(cmd)?.0 {
+                Reply::Ack(_) => {}
+                Reply::Error(e) => return Err(Error::Configure(e)),
+                _ => {
+                    return Err(Error::Configure(LinkError::Refused {
+                        command: cmd.kind(),
+                        reason: Refusal::Invalid(255),
+                    }));
+                }
             }
         }
         device.command(Command::TelemetryRate { every: 1 })?;

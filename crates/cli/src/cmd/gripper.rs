@@ -225,7 +225,12 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
             a.gripper = named_rig(l);
             a.gains = gains;
         }
-        Command::Virtual(a) => a.apparatus.gripper = rig,
+        Command::Virtual(a) => {
+            a.apparatus.gripper = rig;
+            if l.path.is_some() {
+                a.gripper_firmware = Some((g.controller.sample_rate, Box::new(g.firmware)));
+            }
+        }
         Command::Device(DeviceArgs {
             command: DeviceCommand::Accuracy(a),
             ..

@@ -104,17 +104,21 @@ pub fn run(a: VirtualArgs) -> Result<()> {
         piezogrip_virtual::host_firmware()
     };
     let what = firmware.describe();
+    let options = ServerOptions {
+        apparatus,
+        pace,
+        gap,
+        seed: a.noise.seed,
+        client_timeout: Duration::from_secs_f64(client_timeout),
+        allow_remote: a.allow_remote,
+        log: true,
+        ..ServerOptions::default()
+    };
     let server = Server::start_with(
         listen,
-        ServerOptions {
-            apparatus,
-            pace,
-            gap,
-            seed: a.noise.seed,
-            client_timeout: Duration::from_secs_f64(client_timeout),
-            allow_remote: a.allow_remote,
-            log: true,
-            ..ServerOptions::default()
+        match &a.gripper_firmware {
+            Some((hz, config)) => options.with_firmware_config(*hz, config),
+            None => options,
         },
         firmware,
     )

@@ -1,0 +1,53 @@
+//! `virtual --gripper FILE` serves the file's firmware configuration, not the defaults.
+//!
+//! Independent check: the approach timeout's documented meaning. The jaws start 50 mm from the
+//! object, which an approach at duty 0.3 covers in seconds (8 mm take about 0.68 s): with the
+//! file's `approach_timeout = 0.1` the grasp must end Stopped without reaching its goal, where
+//! the firmware's default 5 s would reach it.
+
+mod common;
+
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+const ME: &str = env!("CARGO_BIN_EXE_piezogrip");
+
+#[test]
+fn the_files_approach_timeout_reaches_the_virtual_grippers_device() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = common::init(dir.path());
+    common::edit(&file, "approach_timeout = 5.0", "approach_timeout = 0.1");
+    let mut server = Command::new(ME)
+        .args(["--gripper", file.to_str().unwrap(), "virtual"])
+        .args(["--listen", "127.0.0.1:0", "--pace", "fast", "--gap", "0.05"])
+        .args(["--duration", "30"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let err = BufReader::new(server.stderr.take().unwrap());
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in err.lines().map_while(Result::ok) {
+            if let Some((_, rest)) = line.split_once("listening on ") {
+                let _ = tx.send(rest.split_whitespace().next().unwrap_or("").to_string());
+            }
+        }
+    });
+    let addr = rx
+        .recv_timeout(Duration::from_secs(20))
+        .expect("no address");
+    let out = Command::new(ME)
+        .args(["device", "--connect", &format!("tcp:{addr}"), "grasp"])
+        .args(["--force", "2"])
+        .output()
+        .unwrap();
+    let _ = server.kill();
+    let _ = server.wait();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("reached_goal: false"), "{text}");
+    assert!(text.contains("phase: Stopped"), "{text}");
+}
