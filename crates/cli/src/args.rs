@@ -539,6 +539,10 @@ pub struct FiguresArgs {
     /// before the command runs.
     #[arg(skip)]
     pub gains: Option<(f64, f64)>,
+    /// The --gripper file's firmware configuration (sample rate, controller, grasp settings)
+    /// for the accuracy section's virtual device, set before the command runs.
+    #[arg(skip)]
+    pub firmware: Option<(f64, Box<piezogrip_firmware::GraspConfig>)>,
 }
 
 /// `report`.
@@ -560,6 +564,10 @@ pub struct ReportArgs {
     /// before the command runs.
     #[arg(skip)]
     pub gains: Option<(f64, f64)>,
+    /// The --gripper file's firmware configuration (sample rate, controller, grasp settings)
+    /// for the accuracy section's virtual device, set before the command runs.
+    #[arg(skip)]
+    pub firmware: Option<(f64, Box<piezogrip_firmware::GraspConfig>)>,
 }
 
 /// The `--plot FILE.svg|FILE.png` flag.
@@ -1363,4 +1371,8 @@ pub struct DeviceAccuracyArgs {
     /// Overwrite --csv and --plot if they exist.
     #[arg(long)]
     pub force: bool,
+    /// The --gripper file's firmware configuration (sample rate, controller, grasp settings)
+    /// for the in-process virtual devices, set before the command runs.
+    #[arg(skip)]
+    pub firmware: Option<(f64, Box<piezogrip_firmware::GraspConfig>)>,
 }

@@ -51,3 +51,48 @@ fn the_files_approach_timeout_reaches_the_virtual_grippers_device() {
     assert!(text.contains("reached_goal: false"), "{text}");
     assert!(text.contains("phase: Stopped"), "{text}");
 }
+
+/// `device accuracy --gripper FILE` runs the file's firmware configuration in its in-process
+/// devices; a grasp that did not reach its goal has no error or overshoot (not a number).
+#[test]
+fn device_accuracy_runs_the_files_firmware_and_gives_no_error_for_a_goal_not_reached() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = common::init(dir.path());
+    let csv = dir.path().join("acc.csv");
+    let args = |f: &str| {
+        vec![
+            "--gripper".to_string(),
+            f.to_string(),
+            "device".into(),
+            "accuracy".into(),
+            "--forces".into(),
+            "2".into(),
+            "--stiffness".into(),
+            "1".into(),
+            "--csv".into(),
+            csv.to_str().unwrap().into(),
+            "--force".into(),
+        ]
+    };
+    let row = |a: &[String]| {
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        common::stdout(&a);
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        let cells: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        move |name: &str| cells[header.iter().position(|h| h == name).unwrap()].clone()
+    };
+    // The 8 mm approach at duty 0.3 takes about 0.68 s: reached with the file as written …
+    let written = row(&args(file.to_str().unwrap()));
+    assert_eq!(written("reached_goal"), "true");
+    let err: f64 = written("error_percent").parse().unwrap();
+    assert!(err.abs() <= 2.0, "{err}");
+    // … and given up after the file's 0.1 s approach timeout.
+    common::edit(&file, "approach_timeout = 5.0", "approach_timeout = 0.1");
+    let timed_out = row(&args(file.to_str().unwrap()));
+    assert_eq!(timed_out("reached_goal"), "false");
+    assert_eq!(timed_out("error_percent"), "");
+    assert_eq!(timed_out("overshoot_percent"), "");
+    assert_eq!(timed_out("time_to_contact_s"), "");
+}

@@ -12,7 +12,7 @@ use crate::html::{RenderedFigure, Section, Table};
 use piezogrip_plant::Apparatus;
 use piezogrip_plot::{Band, Curve, Figure, LinePlot, LineStyle, Panel, Scale};
 use piezogrip_virtual::accuracy::{
-    MonteCarlo, Row, SAMPLE_RATE, SETTLE, START_GAP, Summary, monte_carlo, simulate_table,
+    DeviceConfig, MonteCarlo, Row, SETTLE, START_GAP, Summary, monte_carlo, simulate_table,
 };
 
 /// The forces of the section, N (the contract's 0.5–20 N).
@@ -140,13 +140,17 @@ pub fn summary_table(mc: &MonteCarlo, sums: &[Summary]) -> Table {
 pub fn section(
     apparatus: &Apparatus,
     gains: piezogrip_thesis::Gains,
+    device: &DeviceConfig,
     render: &dyn Fn(&NamedFigure) -> Result<RenderedFigure>,
 ) -> Result<Section> {
     let other = |e: piezogrip_virtual::accuracy::Error| Error::Other(format!("accuracy: {e}"));
-    // What the device runs (not fixed text): its setup for this apparatus.
-    let setup = piezogrip_virtual::setup_for(apparatus, SAMPLE_RATE);
-    let rows = simulate_table(apparatus, &FORCES, &FACTORS, 0).map_err(other)?;
-    let (_, sums) = monte_carlo(apparatus, &FORCES, MONTE_CARLO).map_err(other)?;
+    // What the device runs (not fixed text): the gripper's setup, or the default for this
+    // apparatus.
+    let setup = device
+        .setup
+        .unwrap_or_else(|| piezogrip_virtual::setup_for(apparatus, device.sample_rate));
+    let rows = simulate_table(apparatus, &FORCES, &FACTORS, 0, device).map_err(other)?;
+    let (_, sums) = monte_carlo(apparatus, &FORCES, MONTE_CARLO, device).map_err(other)?;
     let reached: Vec<&Row> = rows.iter().filter(|r| r.reached_goal).collect();
     let worst = reached
         .iter()
@@ -211,7 +215,7 @@ pub fn section(
         paragraphs: vec![format!(
             "Each grasp starts {} mm open on a fresh simulated apparatus, is driven by the firmware's grasp sequencer (the virtual device's setup at {} Hz: the Figure {} law at K = {}, ℓ = {}, with a bounded integral action and a hold band relative to the request) and read as the plant's own contact force {} s after reached_goal. {} of {} grasps reached their goal; the largest steady error is {:+.2} %; in {} of them the motor is off in the steady hold (the self-locking gear holds the force).{}",
             START_GAP * 1e3,
-            SAMPLE_RATE,
+            device.sample_rate,
             match setup.law {
                 piezogrip_link::LawCode::Fig1 => 1,
                 piezogrip_link::LawCode::Fig23 => 23,
@@ -226,7 +230,7 @@ pub fn section(
             if f64::from(setup.gain) != gains.gain || f64::from(setup.rate_gain) != gains.rate_gain
             {
                 format!(
-                    " These are not the [controller] gains of this gripper (K = {}, ℓ = {}): the virtual device's setup does not take them.",
+                    " These are not the [controller] gains of this gripper (K = {}, ℓ = {}): the virtual device ran the firmware's default setup.",
                     gains.gain, gains.rate_gain
                 )
             } else {
@@ -257,7 +261,13 @@ mod tests {
                 svg,
             })
         };
-        let s = section(&Apparatus::rhino_xr1(), piezogrip_thesis::TEST1, &render).unwrap();
+        let s = section(
+            &Apparatus::rhino_xr1(),
+            piezogrip_thesis::TEST1,
+            &DeviceConfig::default(),
+            &render,
+        )
+        .unwrap();
         // One row per force × stiffness, one summary row per force.
         assert_eq!(s.tables[0].rows.len(), FORCES.len() * FACTORS.len());
         assert_eq!(s.tables[1].rows.len(), FORCES.len());

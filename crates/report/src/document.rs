@@ -428,6 +428,7 @@ pub fn document(opts: &FigureOptions, progress: &(dyn Fn(usize, usize) + Sync)) 
                 .as_ref()
                 .unwrap_or(&piezogrip_plant::Apparatus::rhino_xr1()),
             opts.gains,
+            &opts.device,
             &render,
         )?);
     }

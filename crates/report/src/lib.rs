@@ -68,6 +68,9 @@ pub struct FigureOptions {
     /// The gripper's `[controller]` K and ℓ: the digital sweep, the grasp and the impact test run
     /// at them. Default: the Rhino XR-1's (the thesis's Test 1, K = 300, ℓ = 25).
     pub gains: piezogrip_thesis::Gains,
+    /// The accuracy section's virtual device: a gripper file's firmware configuration.
+    /// Default: the firmware's defaults at 1 kHz.
+    pub device: piezogrip_virtual::accuracy::DeviceConfig,
 }
 
 impl Default for FigureOptions {
@@ -80,6 +83,7 @@ impl Default for FigureOptions {
             apparatus: Some(piezogrip_plant::Apparatus::rhino_xr1()),
             gripper: None,
             gains: piezogrip_thesis::TEST1,
+            device: piezogrip_virtual::accuracy::DeviceConfig::default(),
         }
     }
 }

@@ -11,7 +11,8 @@
 
 use crate::{Pace, Rig, Server, ServerOptions};
 use piezogrip_driver::{Endpoint, Gripper, Options};
-use piezogrip_link::{Command, GraspPhase, Reply};
+use piezogrip_firmware::GraspConfig;
+use piezogrip_link::{Command, GraspPhase, Mode, Reply, SequencerSetup, Setup};
 use piezogrip_plant::Apparatus;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -35,13 +36,15 @@ pub struct Row {
     pub requested: f64,
     /// The plant's contact force after the hold settled, N.
     pub achieved: f64,
-    /// `(achieved − requested) / requested`, %.
+    /// `(achieved − requested) / requested`, %; NaN when the grasp did not reach its goal (an
+    /// error against a request the device gave up on means nothing).
     pub error_percent: f64,
     /// The firmware's measured force in the result, N.
     pub measured: f64,
     /// The plant's peak contact force during the goal, N.
     pub peak: f64,
-    /// `(peak − requested) / requested`, % (0 if the peak stays below the request).
+    /// `(peak − requested) / requested`, % (0 if the peak stays below the request); NaN when
+    /// the grasp did not reach its goal.
     pub overshoot_percent: f64,
     /// Goal start to contact detection (device clock), s.
     pub time_to_contact: Option<f64>,
@@ -141,26 +144,84 @@ pub const SAMPLE_RATE: f64 = 1000.0;
 /// force timeouts, which end every grasp sooner (a bound, never reached by a working device).
 pub const RESULT_LIMIT: f64 = 20.0;
 
+/// The in-process device of [`simulate`]: its sample rate and, as a gripper file gives them,
+/// its controller and grasp sequencer settings ([`Rig::configured`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeviceConfig {
+    /// Sample rate, Hz (its period a whole number of plant steps).
+    pub sample_rate: f64,
+    /// The controller (`None`: [`crate::setup_for`] the apparatus).
+    pub setup: Option<Setup>,
+    /// The grasp sequencer's settings (`None`: the firmware's defaults); its approach duty is
+    /// the grasps' approach duty.
+    pub sequencer: Option<SequencerSetup>,
+}
+
+impl Default for DeviceConfig {
+    fn default() -> Self {
+        Self {
+            sample_rate: SAMPLE_RATE,
+            setup: None,
+            sequencer: None,
+        }
+    }
+}
+
+impl DeviceConfig {
+    /// A gripper's firmware configuration (a gripper file's `[controller]`) at `sample_rate` Hz.
+    pub fn from_firmware_config(sample_rate: f64, config: &GraspConfig) -> Self {
+        Self {
+            sample_rate,
+            setup: Some(Setup::from_config(Mode::Grasp, &config.controller)),
+            sequencer: Some(SequencerSetup::from_config(config)),
+        }
+    }
+
+    /// The grasps' approach duty, in (0, 1].
+    pub fn approach_duty(&self) -> f32 {
+        self.sequencer.unwrap_or_default().approach_duty
+    }
+}
+
 /// One grasp from open on a fresh in-process device and plant, in simulated time with no
-/// transport (deterministic for the same inputs): grasp `force` N at approach duty 0.3, run to
-/// the result, let the hold settle for [`SETTLE`], and read the **plant's** contact force.
-/// Times are on the device clock from the sample that accepted the goal.
+/// transport (deterministic for the same inputs): grasp `force` N at the device's approach
+/// duty, run to the result, let the hold settle for [`SETTLE`], and read the **plant's** contact
+/// force. Times are on the device clock from the sample that accepted the goal.
 pub fn simulate(apparatus: &Apparatus, force: f64, seed: u64) -> Result<Row, Error> {
+    simulate_on(apparatus, force, seed, &DeviceConfig::default())
+}
+
+/// [`simulate`] on the device `device`.
+pub fn simulate_on(
+    apparatus: &Apparatus,
+    force: f64,
+    seed: u64,
+    device: &DeviceConfig,
+) -> Result<Row, Error> {
     check_forces(&[force])?;
-    let mut rig = Rig::new(apparatus, SAMPLE_RATE, START_GAP, seed)?;
+    let rate = device.sample_rate;
+    let mut rig = Rig::configured(
+        apparatus,
+        rate,
+        START_GAP,
+        seed,
+        crate::host_firmware(),
+        device.setup,
+        device.sequencer,
+    )?;
     // The device's clock starts with its first sample.
     rig.sample()?;
     let t0 = rig.view().time;
     match rig.command(Command::Grasp {
         force: force as f32,
-        approach_duty: 0.3,
+        approach_duty: device.approach_duty(),
     })? {
         Reply::Ack(_) => {}
         other => {
             return Err(Error::Refused(format!("{other:?}")));
         }
     }
-    let samples = |s: f64| (s * SAMPLE_RATE).round() as u64;
+    let samples = |s: f64| (s * rate).round() as u64;
     let mut time_to_force = None;
     let mut finished = false;
     for _ in 0..samples(RESULT_LIMIT) {
@@ -204,10 +265,18 @@ pub fn simulate(apparatus: &Apparatus, force: f64, seed: u64) -> Result<Row, Err
         stiffness: apparatus.object.stiffness,
         requested: force,
         achieved: p.force,
-        error_percent: 100.0 * (p.force - force) / force,
+        error_percent: if result.reached_goal {
+            100.0 * (p.force - force) / force
+        } else {
+            f64::NAN
+        },
         measured: f64::from(result.force),
         peak: p.peak_force,
-        overshoot_percent: (100.0 * (p.peak_force - force) / force).max(0.0),
+        overshoot_percent: if result.reached_goal {
+            (100.0 * (p.peak_force - force) / force).max(0.0)
+        } else {
+            f64::NAN
+        },
         time_to_contact: contact.map(|c| c - t0),
         time_to_force,
         detection_latency: match (contact, p.contact_time) {
@@ -228,6 +297,7 @@ pub fn simulate_table(
     forces: &[f64],
     factors: &[f64],
     seed: u64,
+    device: &DeviceConfig,
 ) -> Result<Vec<Row>, Error> {
     check_forces(forces)?;
     let mut jobs = Vec::new();
@@ -239,7 +309,7 @@ pub fn simulate_table(
     }
     jobs.into_par_iter()
         .map(|(k, app, f)| {
-            simulate(&app, f, seed).map(|r| Row {
+            simulate_on(&app, f, seed, device).map(|r| Row {
                 stiffness_factor: k,
                 ..r
             })
@@ -287,10 +357,18 @@ pub fn run(apparatus: &Apparatus, forces: &[f64], factors: &[f64]) -> Result<Vec
                 stiffness: app.object.stiffness,
                 requested: f,
                 achieved: p.force,
-                error_percent: 100.0 * (p.force - f) / f,
+                error_percent: if r.reached_goal {
+                    100.0 * (p.force - f) / f
+                } else {
+                    f64::NAN
+                },
                 measured: r.force,
                 peak: p.peak_force,
-                overshoot_percent: (100.0 * (p.peak_force - f) / f).max(0.0),
+                overshoot_percent: if r.reached_goal {
+                    (100.0 * (p.peak_force - f) / f).max(0.0)
+                } else {
+                    f64::NAN
+                },
                 time_to_contact: r.time_to_contact,
                 time_to_force: r.time_to_force,
                 detection_latency,
@@ -421,6 +499,7 @@ pub fn monte_carlo(
     apparatus: &Apparatus,
     forces: &[f64],
     mc: MonteCarlo,
+    device: &DeviceConfig,
 ) -> Result<(Vec<Row>, Vec<Summary>), Error> {
     check_forces(forces)?;
     let apps = piezogrip_tune::apparatus::sample_apparatus(apparatus, mc.spread, mc.draws, mc.seed)
@@ -433,7 +512,7 @@ pub fn monte_carlo(
     let rows: Vec<Row> = jobs
         .into_par_iter()
         .map(|(i, a, f)| {
-            simulate(a, f, mc.seed.wrapping_add(i)).map(|r| Row {
+            simulate_on(a, f, mc.seed.wrapping_add(i), device).map(|r| Row {
                 stiffness_factor: a.object.stiffness / apparatus.object.stiffness,
                 ..r
             })

@@ -9,13 +9,20 @@
 //! over the last 200 ms is 0 (the self-locking gear holds, the motor does not chatter).
 
 use piezogrip_plant::Apparatus;
-use piezogrip_virtual::accuracy::{MonteCarlo, monte_carlo, simulate_table};
+use piezogrip_virtual::accuracy::{DeviceConfig, MonteCarlo, monte_carlo, simulate_table};
 
 const FORCES: [f64; 6] = [0.5, 1.0, 2.0, 5.0, 10.0, 20.0];
 
 #[test]
 fn steady_force_within_2_percent_of_the_request_from_half_a_newton_to_twenty() {
-    let rows = simulate_table(&Apparatus::rhino_xr1(), &FORCES, &[0.5, 1.0, 2.0], 0).unwrap();
+    let rows = simulate_table(
+        &Apparatus::rhino_xr1(),
+        &FORCES,
+        &[0.5, 1.0, 2.0],
+        0,
+        &DeviceConfig::default(),
+    )
+    .unwrap();
     assert_eq!(rows.len(), FORCES.len() * 3);
     let mut bad = Vec::new();
     for r in &rows {
@@ -42,8 +49,22 @@ fn steady_force_within_2_percent_of_the_request_from_half_a_newton_to_twenty() {
 
 #[test]
 fn a_simulated_grasp_is_deterministic() {
-    let a = simulate_table(&Apparatus::rhino_xr1(), &[1.0], &[1.0], 7).unwrap();
-    let b = simulate_table(&Apparatus::rhino_xr1(), &[1.0], &[1.0], 7).unwrap();
+    let a = simulate_table(
+        &Apparatus::rhino_xr1(),
+        &[1.0],
+        &[1.0],
+        7,
+        &DeviceConfig::default(),
+    )
+    .unwrap();
+    let b = simulate_table(
+        &Apparatus::rhino_xr1(),
+        &[1.0],
+        &[1.0],
+        7,
+        &DeviceConfig::default(),
+    )
+    .unwrap();
     assert_eq!(a[0].achieved.to_bits(), b[0].achieved.to_bits());
     assert_eq!(a[0].time_to_force, b[0].time_to_force);
 }
@@ -55,7 +76,13 @@ fn monte_carlo_summaries_are_the_medians_and_extremes_of_their_rows() {
         draws: 3,
         seed: 11,
     };
-    let (rows, sums) = monte_carlo(&Apparatus::rhino_xr1(), &[1.0, 5.0], mc).unwrap();
+    let (rows, sums) = monte_carlo(
+        &Apparatus::rhino_xr1(),
+        &[1.0, 5.0],
+        mc,
+        &DeviceConfig::default(),
+    )
+    .unwrap();
     assert_eq!(rows.len(), 6);
     assert_eq!(sums.len(), 2);
     for s in &sums {
@@ -80,6 +107,7 @@ fn monte_carlo_summaries_are_the_medians_and_extremes_of_their_rows() {
         &Apparatus::rhino_xr1(),
         &[1.0],
         MonteCarlo { spread: 2.0, ..mc },
+        &DeviceConfig::default(),
     )
     .unwrap_err()
     .to_string();

@@ -588,8 +588,14 @@ fn accuracy(d: &DeviceArgs, a: &DeviceAccuracyArgs) -> Result<()> {
         // In simulated time, device and plant in lock step (the virtual gripper without its
         // socket): the hold settles for `SETTLE` of the plant's clock before the plant's force
         // is read, whatever the host's load.
-        piezogrip_virtual::accuracy::simulate_table(&apparatus, &forces, &factors, a.seed)
-            .map_err(failure("accuracy"))?
+        piezogrip_virtual::accuracy::simulate_table(
+            &apparatus,
+            &forces,
+            &factors,
+            a.seed,
+            &device_config(a),
+        )
+        .map_err(failure("accuracy"))?
     };
     let opt = |v: Option<f64>, s: f64, p: usize| v.map_or("-".into(), |v| format!("{:.p$}", v * s));
     let headers = [
@@ -650,17 +656,19 @@ fn accuracy(d: &DeviceArgs, a: &DeviceAccuracyArgs) -> Result<()> {
         let mut w = String::from(
             "stiffness_n_per_m,requested_n,achieved_n,error_percent,measured_n,peak_n,overshoot_percent,time_to_contact_s,time_to_force_s,detection_latency_s,reached_goal,stalled\n",
         );
+        // A value that is not available (not measured, or a goal not reached) is an empty field.
         let o = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
+        let n = |v: f64| o(v.is_finite().then_some(v));
         for r in &rows {
             w.push_str(&format!(
                 "{},{},{},{},{},{},{},{},{},{},{},{}\n",
-                r.stiffness,
+                n(r.stiffness),
                 r.requested,
-                r.achieved,
-                r.error_percent,
-                r.measured,
-                r.peak,
-                r.overshoot_percent,
+                n(r.achieved),
+                n(r.error_percent),
+                n(r.measured),
+                n(r.peak),
+                n(r.overshoot_percent),
                 o(r.time_to_contact),
                 o(r.time_to_force),
                 o(r.detection_latency),
@@ -688,6 +696,15 @@ const MONTE_CARLO_GRASP_SECONDS: f64 = 1.5 + 2.0 + piezogrip_virtual::accuracy::
 /// in 3.1 s on 2 loaded cores (0.039 s of CPU per grasp of ~3.7 simulated s), against the
 /// estimate's 0.06 s.
 const MONTE_CARLO_STEPS_PER_SECOND: f64 = 2.0 * 50_000.0;
+
+/// The in-process virtual device: the --gripper file's firmware configuration, or the defaults.
+fn device_config(a: &DeviceAccuracyArgs) -> piezogrip_virtual::accuracy::DeviceConfig {
+    a.firmware
+        .as_ref()
+        .map_or_else(Default::default, |(hz, config)| {
+            piezogrip_virtual::accuracy::DeviceConfig::from_firmware_config(*hz, config)
+        })
+}
 
 fn monte_carlo(a: &DeviceAccuracyArgs, forces: &[f64], draws: usize) -> Result<()> {
     if !(1..=10_000).contains(&draws) {
@@ -725,8 +742,9 @@ fn monte_carlo(a: &DeviceAccuracyArgs, forces: &[f64], draws: usize) -> Result<(
         draws,
         seed: a.seed,
     };
-    let (rows, sums) = piezogrip_virtual::accuracy::monte_carlo(&apparatus, forces, mc)
-        .map_err(failure("accuracy"))?;
+    let (rows, sums) =
+        piezogrip_virtual::accuracy::monte_carlo(&apparatus, forces, mc, &device_config(a))
+            .map_err(failure("accuracy"))?;
     let t = piezogrip_report::accuracy::summary_table(&mc, &sums);
     stdout(&format!(
         "{}\n{}",
@@ -782,7 +800,11 @@ fn device_accuracy(g: &Gripper, forces: &[f64]) -> Result<Vec<piezogrip_virtual:
             stiffness: f64::NAN,
             requested: f,
             achieved,
-            error_percent: 100.0 * (achieved - f) / f,
+            error_percent: if r.reached_goal {
+                100.0 * (achieved - f) / f
+            } else {
+                f64::NAN
+            },
             measured: r.force,
             peak: f64::NAN,
             overshoot_percent: f64::NAN,

@@ -219,11 +219,17 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
             a.models.gripper = models;
             a.gripper = named_rig(l);
             a.gains = gains;
+            if l.path.is_some() {
+                a.firmware = Some((g.controller.sample_rate, Box::new(g.firmware)));
+            }
         }
         Command::Report(a) => {
             a.models.gripper = models;
             a.gripper = named_rig(l);
             a.gains = gains;
+            if l.path.is_some() {
+                a.firmware = Some((g.controller.sample_rate, Box::new(g.firmware)));
+            }
         }
         Command::Virtual(a) => {
             a.apparatus.gripper = rig;
@@ -234,7 +240,12 @@ pub fn apply(command: &mut Command, l: &Loaded) -> Result<()> {
         Command::Device(DeviceArgs {
             command: DeviceCommand::Accuracy(a),
             ..
-        }) => a.apparatus.gripper = rig,
+        }) => {
+            a.apparatus.gripper = rig;
+            if l.path.is_some() {
+                a.firmware = Some((g.controller.sample_rate, Box::new(g.firmware)));
+            }
+        }
         Command::Device(_) if l.path.is_some() => {
             return Err(usage_msg(
                 "--gripper: this `device` command talks to a connected gripper, which carries \

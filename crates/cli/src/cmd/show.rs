@@ -137,6 +137,7 @@ fn options(
     models: &crate::args::ModelArgs,
     gripper: &Option<(String, Box<piezogrip_plant::Apparatus>)>,
     gains: Option<(f64, f64)>,
+    firmware: &Option<(f64, Box<piezogrip_firmware::GraspConfig>)>,
 ) -> Result<FigureOptions> {
     let (plant, rate_sensor) = models.models()?;
     let mut o = FigureOptions {
@@ -152,11 +153,14 @@ fn options(
     if let Some((gain, rate_gain)) = gains {
         o.gains = piezogrip_thesis::Gains { gain, rate_gain };
     }
+    if let Some((hz, config)) = firmware {
+        o.device = piezogrip_virtual::accuracy::DeviceConfig::from_firmware_config(*hz, config);
+    }
     Ok(o)
 }
 
 pub fn figures_cmd(a: FiguresArgs) -> Result<()> {
-    let opts = options(&a.models, &a.gripper, a.gains)?;
+    let opts = options(&a.models, &a.gripper, a.gains, &a.firmware)?;
     check_dir(&a.out)?;
     let pb = progress(8, "computing figures");
     let set =
@@ -218,7 +222,7 @@ pub fn figures_cmd(a: FiguresArgs) -> Result<()> {
 }
 
 pub fn report_cmd(a: ReportArgs) -> Result<()> {
-    let opts = options(&a.models, &a.gripper, a.gains)?;
+    let opts = options(&a.models, &a.gripper, a.gains, &a.firmware)?;
     check_dir(&a.out)?;
     let target = a.out.join("report.html");
     check_targets(std::slice::from_ref(&target), a.force)?;
