@@ -234,16 +234,22 @@ impl Device {
         Ok(())
     }
 
-    fn configure_slip(&mut self, setup: &SlipSetup) -> Result<(), Refusal> {
-        let Core::Grasp(g) = &mut self.core else {
-            return Err(match self.core {
-                Core::Unconfigured => Refusal::NotConfigured,
-                _ => Refusal::WrongMode,
-            });
-        };
-        if !matches!(g.grasp.state(), GraspState::Open | GraspState::Stopped) {
-            return Err(Refusal::Busy);
+    /// The grasp mode's sequencer while it is idle (Open or Stopped): what a reconfiguration
+    /// of its settings needs.
+    fn idle_grasp(&mut self) -> Result<&mut SlipGrasp, Refusal> {
+        match &mut self.core {
+            Core::Unconfigured => Err(Refusal::NotConfigured),
+            Core::Force(_) => Err(Refusal::WrongMode),
+            Core::Grasp(g) if matches!(g.grasp.state(), GraspState::Open | GraspState::Stopped) => {
+                Ok(g)
+            }
+            Core::Grasp(_) => Err(Refusal::Busy),
         }
+    }
+
+    fn configure_slip(&mut self, setup: &SlipSetup) -> Result<(), Refusal> {
+        let sequencer = self.sequencer.unwrap_or_default();
+        let g = self.idle_grasp()?;
         let dc = setup.detector_config();
         let detector = SlipDetector::try_new(dc).map_err(Refusal::from_error)?;
         let reflex = setup.reflex_config();
@@ -251,12 +257,8 @@ impl Device {
         let controller = *g.grasp.controller().config();
         let n = burst_len(controller.sample_period.0, &dc)
             .ok_or(Refusal::Invalid(Refusal::parameter("slip.sample_period")))?;
-        let grasp = Grasp::try_new(
-            self.sequencer
-                .unwrap_or_default()
-                .grasp_config(controller, reflex),
-        )
-        .map_err(Refusal::from_error)?;
+        let grasp = Grasp::try_new(sequencer.grasp_config(controller, reflex))
+            .map_err(Refusal::from_error)?;
         *g = SlipGrasp::new(grasp, detector, setup.detection);
         self.burst_len = n;
         self.film_started = false;
@@ -264,15 +266,7 @@ impl Device {
     }
 
     fn configure_sequencer(&mut self, setup: &SequencerSetup) -> Result<(), Refusal> {
-        let Core::Grasp(g) = &mut self.core else {
-            return Err(match self.core {
-                Core::Unconfigured => Refusal::NotConfigured,
-                _ => Refusal::WrongMode,
-            });
-        };
-        if !matches!(g.grasp.state(), GraspState::Open | GraspState::Stopped) {
-            return Err(Refusal::Busy);
-        }
+        let g = self.idle_grasp()?;
         let controller = *g.grasp.controller().config();
         let grasp = Grasp::try_new(setup.grasp_config(controller, *g.grasp.reflex()))
             .map_err(Refusal::from_error)?;

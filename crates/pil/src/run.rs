@@ -527,26 +527,7 @@ pub fn run_pil(apparatus: &Apparatus, o: &PilOptions, q: &QemuOptions) -> Result
             o.sample_rate
         ),
     };
-    let budget = match qemu.request(&Command::Budget)? {
-        Reply::Budget {
-            updates,
-            ticks,
-            min,
-            max,
-        } => Budget {
-            updates,
-            ticks,
-            min,
-            max,
-            icount: q.icount,
-        },
-        other => {
-            return Err(Error::Unexpected {
-                got: format!("{other:?}"),
-                to: "Budget".into(),
-            });
-        }
-    };
+    let budget = read_budget(&mut qemu, q)?;
     Ok(PilRun {
         run,
         transitions,
@@ -789,26 +770,7 @@ pub fn run_pil_slip(
         })?;
         Ok(fw)
     })?;
-    let budget = match fw.qemu.request(&Command::Budget)? {
-        Reply::Budget {
-            updates,
-            ticks,
-            min,
-            max,
-        } => Budget {
-            updates,
-            ticks,
-            min,
-            max,
-            icount: q.icount,
-        },
-        other => {
-            return Err(Error::Unexpected {
-                got: format!("{other:?}"),
-                to: "Budget".into(),
-            });
-        }
-    };
+    let budget = read_budget(&mut fw.qemu, q)?;
     let measured = match fw.qemu.request(&Command::SlipBudget)? {
         Reply::SlipBudget(b) => b,
         other => {
@@ -829,4 +791,26 @@ pub fn run_pil_slip(
         state_bytes: fw.qemu.state_bytes,
         wall: start.elapsed(),
     })
+}
+
+/// The image's `update` budget so far ([`Command::Budget`]).
+fn read_budget(qemu: &mut Qemu, q: &QemuOptions) -> Result<Budget> {
+    match qemu.request(&Command::Budget)? {
+        Reply::Budget {
+            updates,
+            ticks,
+            min,
+            max,
+        } => Ok(Budget {
+            updates,
+            ticks,
+            min,
+            max,
+            icount: q.icount,
+        }),
+        other => Err(Error::Unexpected {
+            got: format!("{other:?}"),
+            to: "Budget".into(),
+        }),
+    }
 }

@@ -29,6 +29,7 @@ pub use robust::{
     tune_robust_over,
 };
 pub use search::{
-    Binding, ConstraintReport, Evaluator, Linear, Outcome, Settings, search, tune_linear,
+    Binding, BindingReport, ConstraintReport, Evaluator, Linear, NearestReport, Outcome, Settings,
+    search, tune_linear,
 };
 pub use sweep::{Range, sweep};

@@ -147,7 +147,56 @@ pub struct Binding {
     pub nearest_edges: Vec<BoxEdge>,
 }
 
+/// A binding constraint as the CLI's `tune --format json` and the dashboard's `/api/tune` give
+/// it (docs/json.md): [`Binding::report`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct BindingReport {
+    /// [`Binding::name`].
+    pub name: String,
+    /// [`Binding::constraint`].
+    pub constraint: String,
+    /// [`Binding::value`] (NaN serialises as null: not computed).
+    pub value: f64,
+    /// [`Binding::limit`].
+    pub limit: f64,
+    /// [`Binding::met_alone`].
+    pub met_alone: bool,
+    /// The searched point nearest to meeting the constraint alone.
+    pub nearest: NearestReport,
+}
+
+/// [`BindingReport::nearest`]: the point's gains (V/V), the constraint's value there, and the
+/// edges of the box it lies on ([`BoxEdge::name`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct NearestReport {
+    /// K, V/V.
+    pub gain: f64,
+    /// ℓ, V/V.
+    pub rate_gain: f64,
+    /// The constraint's value there.
+    pub value: f64,
+    /// The box edges the point lies on.
+    pub edges: Vec<&'static str>,
+}
+
 impl Binding {
+    /// The binding as the JSON outputs give it.
+    pub fn report(&self) -> BindingReport {
+        BindingReport {
+            name: self.name.clone(),
+            constraint: self.constraint.clone(),
+            value: self.value,
+            limit: self.limit,
+            met_alone: self.met_alone,
+            nearest: NearestReport {
+                gain: self.nearest.gain,
+                rate_gain: self.nearest.rate_gain,
+                value: self.nearest_value,
+                edges: self.nearest_edges.iter().map(|e| e.name()).collect(),
+            },
+        }
+    }
+
     /// The binding constraint in words.
     pub fn describe(&self) -> String {
         let at = format!(

@@ -151,19 +151,7 @@ fn error_json(e: &TuneError) -> serde_json::Value {
         } => json!({
             "error": e.to_string(),
             "violated": violated,
-            "binding": binding.iter().map(|b| json!({
-                "name": b.name,
-                "constraint": b.constraint,
-                "value": b.value,
-                "limit": b.limit,
-                "met_alone": b.met_alone,
-                "nearest": {
-                    "gain": b.nearest.gain,
-                    "rate_gain": b.nearest.rate_gain,
-                    "value": b.nearest_value,
-                    "edges": edge_names(&b.nearest_edges),
-                },
-            })).collect::<Vec<_>>(),
+            "binding": binding.iter().map(piezogrip_tune::Binding::report).collect::<Vec<_>>(),
             "closest": {
                 "gain": closest.gain,
                 "rate_gain": closest.rate_gain,

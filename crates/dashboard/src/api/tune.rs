@@ -89,23 +89,6 @@ fn tune_problem(p: &Params) -> Result<Problem> {
     })
 }
 
-/// A binding constraint as JSON (the CLI's `tune --format json` shape, docs/json.md).
-pub(crate) fn binding_json(b: &piezogrip_tune::Binding) -> serde_json::Value {
-    json!({
-        "name": b.name,
-        "constraint": b.constraint,
-        "value": b.value,
-        "limit": b.limit,
-        "met_alone": b.met_alone,
-        "nearest": {
-            "gain": b.nearest.gain,
-            "rate_gain": b.nearest.rate_gain,
-            "value": b.nearest_value,
-            "edges": b.nearest_edges.iter().map(|e| e.name()).collect::<Vec<_>>(),
-        },
-    })
-}
-
 fn tune_error(e: piezogrip_tune::Error) -> Error {
     match e {
         piezogrip_tune::Error::Infeasible {
@@ -117,7 +100,8 @@ fn tune_error(e: piezogrip_tune::Error) -> Error {
             gain: closest.gain,
             rate_gain: closest.rate_gain,
             violated: violated.join(", "),
-            binding: binding.iter().map(binding_json).collect(),
+            // The CLI's `tune --format json` shape (docs/json.md).
+            binding: binding.iter().map(|b| json!(b.report())).collect(),
             closest_edges: closest_edges.iter().map(|e| e.name()).collect(),
             message: e.to_string(),
         },
