@@ -251,16 +251,16 @@ impl Plant {
     /// below 100 A, jaw within a metre).
     #[inline]
     pub fn is_sane(&self) -> bool {
-        let v = [
-            self.armature.i,
-            self.gear.theta,
-            self.gear.omega,
-            self.jaw.x,
-            self.jaw.v,
-            self.contact.y_d,
-            self.contact.force,
-        ];
-        v.iter().all(|x| x.is_finite())
+        // One test instead of seven: a NaN or an infinity makes the sum non-finite (only finite
+        // terms near 1e308, insane in any case, could overflow it).
+        let sum = self.armature.i
+            + self.gear.theta
+            + self.gear.omega
+            + self.jaw.x
+            + self.jaw.v
+            + self.contact.y_d
+            + self.contact.force;
+        sum.is_finite()
             && self.gear.omega.abs() < 1e5
             && self.armature.i.abs() < 100.0
             && self.jaw.x.abs() < 1.0

@@ -412,6 +412,11 @@ pub struct SlipReadings {
 
 /// The friction contact in motion. Build with [`SlipContact::new`], advance with
 /// [`SlipContact::step`].
+///
+/// Each element's spring is kept as its offset `k_e a_i` (N, `a_i` the displacement at which the
+/// spring is relaxed): a stuck element pulls with `k_e z + c_e v − k_e a_i`. A pad whose elements
+/// all stick sums to `n (k_e z + c_e v) − Σ k_e a_i`, and the sum of its offsets changes only when
+/// an element slides, so a held object costs the pad one break test per element and no sum.
 #[derive(Debug, Clone)]
 pub struct SlipContact {
     p: SlipParams,
@@ -425,7 +430,10 @@ pub struct SlipContact {
     // state
     z: f64,
     v: f64,
-    anchor: [[f64; MAX_ELEMENTS]; 2],
+    /// Per pad and element, the spring's offset `k_e a_i`, N.
+    offset: [[f64; MAX_ELEMENTS]; 2],
+    /// Per pad, the sum of its elements' offsets, N (updated with them).
+    offset_sum: [f64; 2],
     stuck: [[bool; MAX_ELEMENTS]; 2],
     dir: [[f64; MAX_ELEMENTS]; 2],
     texture: [f64; 2],
@@ -436,44 +444,11 @@ pub struct SlipContact {
     asperity: [i64; 2],
     slid: [f64; 2],
     dropped: bool,
+    /// Whether the object has moved or been loaded since the start (until then every force,
+    /// offset and reading is zero and a step under no load leaves them so).
+    disturbed: bool,
     rng: ChaCha8Rng,
     last: SlipReadings,
-    /// Per pad, the spring forces and sums of a stuck step taken at rest (see [`Memo`]).
-    memo: [Memo; 2],
-    /// The bits of `z` and `v` at the start of the previous step.
-    previous_zv: (u64, u64),
-}
-
-/// A stuck pad's spring forces `k_e (z − anchor_i) + c_e v` depend only on `z`, `v` and the
-/// anchors, which only a sliding step moves: while `z` and `v` have the same bits as when they
-/// were computed (the object at rest: on the table before the lift), the forces, the pad's sum
-/// and the running total (from the same total before the pad) are those bits again, and only the
-/// break test against the present normal force is redone. Kept only from a step that starts
-/// where the previous one started (a moving object would never use it, and storing it costs);
-/// invalidated whenever the pad takes the general (sliding) path.
-#[derive(Debug, Clone, Copy)]
-struct Memo {
-    valid: bool,
-    z: u64,
-    v: u64,
-    total_in: u64,
-    f: [f64; MAX_ELEMENTS],
-    sum: f64,
-    total_out: f64,
-}
-
-impl Default for Memo {
-    fn default() -> Self {
-        Self {
-            valid: false,
-            z: 0,
-            v: 0,
-            total_in: 0,
-            f: [0.0; MAX_ELEMENTS],
-            sum: 0.0,
-            total_out: 0.0,
-        }
-    }
 }
 
 impl SlipContact {
@@ -494,7 +469,8 @@ impl SlipContact {
             inv_asperity: 1.0 / params.asperity_spacing,
             z: 0.0,
             v: 0.0,
-            anchor: [[0.0; MAX_ELEMENTS]; 2],
+            offset: [[0.0; MAX_ELEMENTS]; 2],
+            offset_sum: [0.0; 2],
             stuck: [[true; MAX_ELEMENTS]; 2],
             dir: [[0.0; MAX_ELEMENTS]; 2],
             texture: [0.0; 2],
@@ -504,10 +480,9 @@ impl SlipContact {
             asperity: [0; 2],
             slid: [0.0; 2],
             dropped: false,
+            disturbed: false,
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5_11b),
             last: SlipReadings::default(),
-            memo: [Memo::default(); 2],
-            previous_zv: (1, 1),
         })
     }
 
@@ -531,6 +506,24 @@ impl SlipContact {
         *mu_slide * (1.0 + self.texture_now[pad])
     }
 
+    /// Whether an element of `pad`, every one stuck, breaks loose: `|spring − k_e a_i| > limit w_i`
+    /// for some element (`spring = k_e z + c_e v`, N; `limit = μ_s N`, N).
+    #[inline(always)]
+    fn breaks_loose(&self, pad: usize, spring: f64, limit: f64) -> bool {
+        let (offset, w) = (&self.offset[pad], &self.w);
+        // A fixed element count (the default 8, or 4 or 16) unrolls and vectorizes the test.
+        match self.n {
+            4 => breaks_loose::<4>(offset, w, spring, limit),
+            8 => breaks_loose::<8>(offset, w, spring, limit),
+            16 => breaks_loose::<16>(offset, w, spring, limit),
+            n => offset
+                .iter()
+                .zip(w)
+                .take(n)
+                .any(|(o, w)| (spring - o).abs() > limit * w),
+        }
+    }
+
     /// Advances by `dt` (s) at time `time` (s, the end of the step) with grip force
     /// `normal_force` (N, each pad) and the arm's motion; returns the ground truth.
     #[inline]
@@ -547,23 +540,44 @@ impl SlipContact {
             _ => self.pull.value(time),
         };
         let load = p.mass * (p.gravity + arm.acceleration) * lifted + pull;
+        if !self.disturbed {
+            if load == 0.0 {
+                // At rest on the table, never loaded: zero spring forces break nothing loose,
+                // the object does not move and the readings (all zero) stay as they are.
+                return &self.last;
+            }
+            self.disturbed = true;
+        }
         let normal = if normal_force.is_finite() {
             normal_force.max(0.0)
         } else {
             0.0
         };
         let (z, v) = (self.z, self.v);
-        let zv = (z.to_bits(), v.to_bits());
-        let at_rest = zv == self.previous_zv;
-        self.previous_zv = zv;
-        let mut total: f64 = 0.0;
+        let (k_z, spring) = (self.k_e * z, self.k_e * z + self.c_e * v);
+        let limit = p.static_friction * normal;
+        // A firmly held object (every element of both pads stuck, none breaking loose, the
+        // textures up to date): the pads' closed-form sums (type docs) and the object's step.
+        if !self.dropped
+            && self.last.sliding == [0, 0]
+            && self.slid == self.texture_at
+            && !self.breaks_loose(0, spring, limit)
+            && !self.breaks_loose(1, spring, limit)
+        {
+            let n = self.n as f64;
+            let pad_force = [
+                n * spring - self.offset_sum[0],
+                n * spring - self.offset_sum[1],
+            ];
+            return self.advance(load, pad_force, [0, 0], dt);
+        }
+        let restick = p.restick_velocity;
         let mut pad_force = [0.0; 2];
         let mut sliding = [0u8; 2];
         let speed = v.abs();
         // The Stribeck friction (an `exp`) is only needed when an element slides or breaks
         // loose: computed on first use, so a stuck grip does not pay for it.
         let mut mu_slide = f64::NAN;
-        let (mu_s, restick) = (p.static_friction, p.restick_velocity);
         for pad in 0..2 {
             // The texture depends only on the distance slid: recomputed when it has changed.
             if !self.dropped && self.slid[pad] != self.texture_at[pad] {
@@ -583,72 +597,9 @@ impl SlipContact {
                 self.texture_now[pad] =
                     self.texture_from[pad] + (self.texture[pad] - self.texture_from[pad]) * w;
             }
-            // Fast path: every element of the pad stuck at the start of the step (the common
-            // case of a firmly held object) and none breaking loose now. The spring forces are
-            // those of the general loop below, summed in the same order (the same bits); only
-            // the branches are gone.
-            if !self.dropped && self.last.sliding[pad] == 0 {
-                let m = &self.memo[pad];
-                if m.valid
-                    && m.z == z.to_bits()
-                    && m.v == v.to_bits()
-                    && m.total_in == total.to_bits()
-                {
-                    // The same forces as the memo's (its docs): only the break test again.
-                    let mut breaks = false;
-                    for (f, w) in m.f.iter().zip(&self.w).take(self.n) {
-                        breaks |= f.abs() > mu_s * (normal * w);
-                    }
-                    if !breaks {
-                        pad_force[pad] = m.sum;
-                        total = m.total_out;
-                        continue;
-                    }
-                } else {
-                    let cv = self.c_e * v;
-                    let (anchor, w) = (&self.anchor[pad], &self.w);
-                    // A fixed element count (the default 8, or 4 or 16) unrolls and vectorizes
-                    // the per-element work; the arithmetic per element is the same.
-                    let mut f = [0.0; MAX_ELEMENTS];
-                    let breaks = match self.n {
-                        4 => stuck_forces::<4>(&mut f, self.k_e, z, cv, anchor, w, mu_s, normal),
-                        8 => stuck_forces::<8>(&mut f, self.k_e, z, cv, anchor, w, mu_s, normal),
-                        16 => stuck_forces::<16>(&mut f, self.k_e, z, cv, anchor, w, mu_s, normal),
-                        n => {
-                            let mut breaks = false;
-                            let elements = f.iter_mut().zip(anchor).zip(w);
-                            for ((f, anchor), w) in elements.take(n) {
-                                *f = self.k_e * (z - anchor) + cv;
-                                breaks |= f.abs() > mu_s * (normal * w);
-                            }
-                            breaks
-                        }
-                    };
-                    if !breaks {
-                        let total_in = total;
-                        for &f in &f[..self.n] {
-                            pad_force[pad] += f;
-                            total += f;
-                        }
-                        if at_rest {
-                            self.memo[pad] = Memo {
-                                valid: true,
-                                z: zv.0,
-                                v: zv.1,
-                                total_in: total_in.to_bits(),
-                                f,
-                                sum: pad_force[pad],
-                                total_out: total,
-                            };
-                        }
-                        continue;
-                    }
-                }
-            }
-            self.memo[pad].valid = false;
             if self.dropped {
-                // Let go: every element's force is 0 (the sums stay +0) and the stuck flags are
-                // frozen, so the general loop below would only count the sliding elements.
+                // Let go: every element's force is 0 and the stuck flags are frozen; only the
+                // sliding elements are counted.
                 let k = self.stuck[pad][..self.n].iter().filter(|&&s| !s).count();
                 sliding[pad] = k as u8;
                 if k > 0 {
@@ -656,15 +607,19 @@ impl SlipContact {
                 }
                 continue;
             }
+            // Every element of the pad stuck at the start of the step (a firmly held object) and
+            // none breaking loose now: the pad's force is the closed-form sum (type docs).
+            if self.last.sliding[pad] == 0 && !self.breaks_loose(pad, spring, limit) {
+                pad_force[pad] = self.n as f64 * spring - self.offset_sum[pad];
+                continue;
+            }
             let mut mu_k = f64::NAN;
             let mut any_slid = false;
             for i in 0..self.n {
                 let ni = normal * self.w[i];
-                let f = if self.dropped {
-                    0.0
-                } else if self.stuck[pad][i] {
-                    let f = self.k_e * (z - self.anchor[pad][i]) + self.c_e * v;
-                    if f.abs() > mu_s * ni {
+                let f = if self.stuck[pad][i] {
+                    let f = spring - self.offset[pad][i];
+                    if f.abs() > limit * self.w[i] {
                         self.stuck[pad][i] = false;
                         let d = if v != 0.0 { v.signum() } else { f.signum() };
                         self.dir[pad][i] = d;
@@ -672,7 +627,7 @@ impl SlipContact {
                             mu_k = self.kinetic(&mut mu_slide, speed, pad);
                         }
                         let f = mu_k * ni * d;
-                        self.anchor[pad][i] = z - f / self.k_e;
+                        self.offset[pad][i] = k_z - f;
                         f
                     } else {
                         f
@@ -682,13 +637,13 @@ impl SlipContact {
                     if v * d < restick {
                         // Re-stick with the spring force it has (continuous).
                         self.stuck[pad][i] = true;
-                        self.k_e * (z - self.anchor[pad][i])
+                        k_z - self.offset[pad][i]
                     } else {
                         if mu_k.is_nan() {
                             mu_k = self.kinetic(&mut mu_slide, speed, pad);
                         }
                         let f = mu_k * ni * d;
-                        self.anchor[pad][i] = z - f / self.k_e;
+                        self.offset[pad][i] = k_z - f;
                         f
                     }
                 };
@@ -697,15 +652,28 @@ impl SlipContact {
                     any_slid = true;
                 }
                 pad_force[pad] += f;
-                total += f;
             }
+            self.offset_sum[pad] = self.offset[pad][..self.n].iter().sum();
             if any_slid {
                 self.slid[pad] += speed * dt;
             }
         }
+        self.advance(load, pad_force, sliding, dt)
+    }
+
+    /// The object's step under `load` and the pads' forces (N), and the readings.
+    #[inline]
+    fn advance(
+        &mut self,
+        load: f64,
+        pad_force: [f64; 2],
+        sliding: [u8; 2],
+        dt: f64,
+    ) -> &SlipReadings {
+        let total = pad_force[0] + pad_force[1];
         self.v += dt * self.inv_m * (load - total);
         self.z += self.v * dt;
-        if !self.dropped && self.z.abs() > p.pad_length {
+        if !self.dropped && self.z.abs() > self.p.pad_length {
             self.dropped = true;
         }
         let n = self.n as u8;
@@ -723,26 +691,19 @@ impl SlipContact {
     }
 }
 
-/// The spring forces `k_e (z − anchor_i) + cv` of the first `N` elements of a stuck pad (into
-/// `f`) and whether any exceeds its static limit `μ_s (N w_i)` (the general loop's arithmetic, element by
-/// element).
+/// Whether `|spring − offset_i| > limit w_i` for one of the first `N` elements (the break test
+/// of a stuck pad, [`SlipContact::breaks_loose`]).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn stuck_forces<const N: usize>(
-    f: &mut [f64; MAX_ELEMENTS],
-    k_e: f64,
-    z: f64,
-    cv: f64,
-    anchor: &[f64; MAX_ELEMENTS],
+fn breaks_loose<const N: usize>(
+    offset: &[f64; MAX_ELEMENTS],
     w: &[f64; MAX_ELEMENTS],
-    mu_s: f64,
-    normal: f64,
+    spring: f64,
+    limit: f64,
 ) -> bool {
     let mut breaks = false;
-    if let (Some(a), Some(w)) = (anchor.first_chunk::<N>(), w.first_chunk::<N>()) {
+    if let (Some(o), Some(w)) = (offset.first_chunk::<N>(), w.first_chunk::<N>()) {
         for i in 0..N {
-            f[i] = k_e * (z - a[i]) + cv;
-            breaks |= f[i].abs() > mu_s * (normal * w[i]);
+            breaks |= (spring - o[i]).abs() > limit * w[i];
         }
     }
     breaks
