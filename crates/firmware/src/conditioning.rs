@@ -228,6 +228,21 @@ impl Channel {
     /// Classifies `v` against `[low, high]` with rail bands `[low, low_rail]`, `[high_rail, high]`.
     #[inline]
     fn classify(v: f32, low: f32, high: f32, low_rail: f32, high_rail: f32) -> Self {
+        // The usual reading first, in two comparisons: strictly between the rail bands is Ok,
+        // as below, because the bands lie inside the (finite) range — the conditioner's rails
+        // are validated, margin ≥ 0 — and a NaN fails both comparisons.
+        if v > low_rail && v < high_rail {
+            Self::Ok
+        } else {
+            Self::classify_edge(v, low, high, low_rail, high_rail)
+        }
+    }
+
+    /// [`Self::classify`] for a reading outside (low_rail, high_rail), or NaN: the full test,
+    /// out of the sample path's straight line.
+    #[cold]
+    #[inline(never)]
+    fn classify_edge(v: f32, low: f32, high: f32, low_rail: f32, high_rail: f32) -> Self {
         if !v.is_finite() {
             Self::NonFinite
         } else if v < low || v > high {

@@ -275,6 +275,19 @@ impl ForceController {
         self.step(readings, reference, None, b)
     }
 
+    /// [`Self::update_with_bias`] for a `bias` (V) known to be finite — the grasp sequencer's
+    /// integral — without its NaN test.
+    #[inline]
+    pub(crate) fn update_with_finite_bias(
+        &mut self,
+        readings: SensorReadings,
+        bias: f32,
+    ) -> Output {
+        debug_assert!(bias.is_finite(), "bias {bias}");
+        let reference = self.ramp.advance();
+        self.step(readings, reference, None, bias)
+    }
+
     /// One open-loop sample: condition and supervise as in [`Self::update`], but command the motor
     /// voltage `command` (V, positive closes; NaN gives 0) instead of the law. The setpoint ramp
     /// holds. The supervisor still stops the motor on any fault, the force limit included.

@@ -490,14 +490,19 @@ impl Grasp {
     pub fn update(&mut self, readings: SensorReadings) -> Output {
         let now = readings.now_us;
         let since = *self.status.since_us.get_or_insert(now);
-        let elapsed = now.saturating_sub(since);
+        // The time in the state, the error and its magnitude are computed in the arms that use
+        // them: Lift and Place, the states a carried object spends most samples in, use none
+        // (issue 12's instruction budget).
+        let elapsed = || now.saturating_sub(since);
         let out = match self.status.state {
             GraspState::Approach => self
                 .controller
                 .update_open_loop(readings, Volts(self.approach_u)),
+            // The integral is always finite (bounded by `max`/`min` of a finite limit, fed finite
+            // errors only), so the bias's NaN test of `update_with_bias` is not needed.
             GraspState::ForceControl | GraspState::Lift | GraspState::Place => self
                 .controller
-                .update_with_bias(readings, Volts(self.integral)),
+                .update_with_finite_bias(readings, self.integral),
             GraspState::Contact => self.controller.update(readings),
             GraspState::Release => self
                 .controller
@@ -515,10 +520,10 @@ impl Grasp {
             return out;
         }
 
-        let signed = self.status.target.0 - out.force;
-        let error = signed.abs();
+        let signed = || self.status.target.0 - out.force;
         match self.status.state {
             GraspState::Approach => {
+                let elapsed = elapsed();
                 let spike = elapsed >= self.blanking_us && out.rate >= self.contact_rate;
                 if spike || out.force >= self.contact_force {
                     self.status.contact_time_us = Some(now);
@@ -535,6 +540,8 @@ impl Grasp {
                 self.enter(GraspState::ForceControl, Some(now));
             }
             GraspState::ForceControl => {
+                let signed = signed();
+                let error = signed.abs();
                 self.integrate(signed, out.control);
                 if error <= self.tolerance && self.controller.setpoint_settled() {
                     if self.settle_since.is_none() {
@@ -561,7 +568,7 @@ impl Grasp {
                     }
                 } else {
                     self.settle_since = None;
-                    if elapsed > self.force_timeout_us {
+                    if elapsed() > self.force_timeout_us {
                         self.status.stalled = true;
                         self.status.timeout = Some(Timeout::SetpointNotReached);
                         self.enter(GraspState::Stopped, Some(now));
@@ -569,6 +576,7 @@ impl Grasp {
                 }
             }
             GraspState::Hold => {
+                let error = signed().abs();
                 self.hold_force += self.hold_alpha * (out.force - self.hold_force);
                 let drift = (self.hold_force - self.status.target.0).abs();
                 if error > self.hold_band || drift > self.hold_fraction * self.status.target.0 {
@@ -577,7 +585,7 @@ impl Grasp {
                 }
             }
             GraspState::Release => {
-                if elapsed >= self.release_us {
+                if elapsed() >= self.release_us {
                     self.enter(GraspState::Open, Some(now));
                 }
             }

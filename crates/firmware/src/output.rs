@@ -163,10 +163,19 @@ impl Dispatcher {
     /// u clamped to ±limit; NaN gives 0.
     #[inline]
     pub fn saturate(&self, u: f32) -> f32 {
-        if u.is_nan() {
+        // Plain comparisons, not `f32::max`/`min`: those handle a NaN in either operand, about
+        // 30 instructions a sample on the Cortex-M4F (issue 12's budget), and here neither can
+        // be NaN (u is tested, the limit is validated finite). The result is the same for
+        // every u, ±0 and ±∞ included.
+        let limit = self.limit;
+        if u > limit {
+            limit
+        } else if u < -limit {
+            -limit
+        } else if u.is_nan() {
             0.0
         } else {
-            u.max(-self.limit).min(self.limit)
+            u
         }
     }
 

@@ -288,11 +288,15 @@ pil_test!(
             (20.0..=DETECTOR_INSTRUCTIONS).contains(&per_sample),
             "{per_sample}"
         );
-        // The update alone is reported, not held to 320 here: in a lift the sequencer regulates
-        // (ForceControl, Lift: the integral path) on almost every sample, ≈ 332 instructions,
-        // where the grasp scenario's 320-gated mean includes its cheaper Approach and Hold
-        // samples.
-        assert!(update >= 100.0, "{update}");
+        // The update alone is held to issue 12's 320 too. In a lift the sequencer regulates
+        // (ForceControl, Lift: the law with the integral) on almost every sample, so this mean
+        // has none of the grasp scenario's cheaper Approach and Hold samples: ≈ 281 measured
+        // (≈ 332 before the saturation, the channel tests and the sequencer's Lift arm were made
+        // straight-line).
+        assert!(
+            (100.0..=320.0).contains(&update),
+            "{update} instructions per update"
+        );
         assert!(
             per_period <= 320.0 + 10.0 * DETECTOR_INSTRUCTIONS,
             "{per_period} per control period"
