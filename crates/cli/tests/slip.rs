@@ -40,6 +40,32 @@ fn the_reflex_keeps_an_object_that_friction_alone_cannot_hold() {
 }
 
 #[test]
+fn the_text_summary_says_how_the_sequencer_ended() {
+    // A 0.3 kg object at 1.75 N, μ 0.6, seed 1: the reflex raises the target on every slip the
+    // detector reports; the text must give the sequencer's last state as the JSON does.
+    let base = [
+        "simulate",
+        "--scenario",
+        "lift",
+        "--mass",
+        "0.3",
+        "--friction",
+        "0.6",
+        "--target",
+        "1.75",
+        "--seed",
+        "1",
+    ];
+    let json = common::json(&[&base[..], &["--format", "json"]].concat());
+    let state = json["final_state"].as_str().unwrap().to_string();
+    let text = common::stdout(&base);
+    assert!(
+        text.contains(&format!("sequencer ended       {state}\n")),
+        "{text}"
+    );
+}
+
+#[test]
 fn slip_flags_are_checked() {
     for (args, want) in [
         (

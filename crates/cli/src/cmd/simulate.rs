@@ -338,6 +338,9 @@ fn slip_cmd(a: SimulateArgs, apparatus: Apparatus) -> Result<()> {
                 "object                {}\n",
                 if m.dropped { "DROPPED" } else { "held" }
             ));
+            // The sequencer's last state: a reflex that raised the target to the supervisor's
+            // force limit can end Faulted (motor off) with the object still held.
+            t.push_str(&format!("sequencer ended       {}\n", m.final_state));
             t
         }
     };
