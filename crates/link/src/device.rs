@@ -393,14 +393,7 @@ impl Device {
     /// One control sample: the firmware's `update` on the readings, metered; the drive, and
     /// telemetry when due.
     pub fn sample<M: Meter>(&mut self, s: Sample, meter: &mut M) -> Replies {
-        let readings = SensorReadings::new(Volts(s.strain_gauge), s.pvdf.map(Volts), s.now_us);
-        self.now_us = s.now_us;
-        if self.watchdog_us > 0
-            && !self.link_lost
-            && s.now_us.saturating_sub(self.heard_us) > u64::from(self.watchdog_us)
-        {
-            self.lose_link();
-        }
+        let readings = self.arrive(&s);
         let (out, phase, reached_goal, stalled) = match &mut self.core {
             Core::Unconfigured => {
                 return (refused(CommandKind::Sample, Refusal::NotConfigured), None);
@@ -455,14 +448,7 @@ impl Device {
             );
         }
         self.film_started = true;
-        let readings = SensorReadings::new(Volts(s.strain_gauge), s.pvdf.map(Volts), s.now_us);
-        self.now_us = s.now_us;
-        if self.watchdog_us > 0
-            && !self.link_lost
-            && s.now_us.saturating_sub(self.heard_us) > u64::from(self.watchdog_us)
-        {
-            self.lose_link();
-        }
+        let readings = self.arrive(&s);
         let Core::Grasp(g) = &mut self.core else {
             return (refused(CommandKind::Burst, Refusal::WrongMode), None);
         };
@@ -496,6 +482,20 @@ impl Device {
             extra_force: st.extra_force.0,
         });
         (reply, self.after_sample(&s, &out, &drive))
+    }
+
+    /// A sample arrives (plain or with a burst): its readings, the device's clock, and the
+    /// watchdog's verdict on the host's silence up to it.
+    #[inline]
+    fn arrive(&mut self, s: &Sample) -> SensorReadings {
+        self.now_us = s.now_us;
+        if self.watchdog_us > 0
+            && !self.link_lost
+            && s.now_us.saturating_sub(self.heard_us) > u64::from(self.watchdog_us)
+        {
+            self.lose_link();
+        }
+        SensorReadings::new(Volts(s.strain_gauge), s.pvdf.map(Volts), s.now_us)
     }
 
     fn after_sample(&mut self, s: &Sample, out: &Output, drive: &DriveOut) -> Option<Reply> {
