@@ -96,3 +96,47 @@ fn device_accuracy_runs_the_files_firmware_and_gives_no_error_for_a_goal_not_rea
     assert_eq!(timed_out("overshoot_percent"), "");
     assert_eq!(timed_out("time_to_contact_s"), "");
 }
+
+/// `device accuracy --gripper FILE` honours the file's `[controller.output]` limit: 3 V over the
+/// 15 V full scale caps the approach's 0.3·15 = 4.5 V at 3 V (duty 0.2 instead of 0.3), so the
+/// jaws close about 1.5 times slower and the 8 mm approach takes about 1.5 times as long (a
+/// motor's speed is proportional to its voltage past its 10 ms time constant). Before the
+/// device link carried the output stage, the limit was the thesis's 15 V whatever the file said.
+#[test]
+fn device_accuracy_honours_the_files_output_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = common::init(dir.path());
+    let csv = dir.path().join("acc.csv");
+    let contact = || {
+        common::stdout(&[
+            "--gripper",
+            file.to_str().unwrap(),
+            "device",
+            "accuracy",
+            "--forces",
+            "2",
+            "--stiffness",
+            "1",
+            "--csv",
+            csv.to_str().unwrap(),
+            "--force",
+        ]);
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let cells: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let at = header
+            .iter()
+            .position(|h| *h == "time_to_contact_s")
+            .unwrap();
+        cells[at].parse::<f64>().unwrap()
+    };
+    let full = contact();
+    common::edit(&file, "\nlimit = 15.0", "\nlimit = 3.0");
+    let limited = contact();
+    let ratio = limited / full;
+    assert!(
+        (1.3..=1.7).contains(&ratio),
+        "time to contact {limited} s at 3 V against {full} s at 15 V: ratio {ratio}"
+    );
+}

@@ -566,6 +566,7 @@ fn kind_name(k: CommandKind) -> &'static str {
         CommandKind::Burst => "Burst",
         CommandKind::SlipBudget => "SlipBudget",
         CommandKind::ConfigureSequencer => "ConfigureSequencer",
+        CommandKind::ConfigureController => "ConfigureController",
     }
 }
 

@@ -24,13 +24,14 @@
 //! thus leaves the jaws stopped within one timeout plus one sample period.
 
 use crate::message::{
-    Burst, Command, CommandKind, DeviceStatus, DriveOut, LinkError, MAX_BURST, Mode, Refusal,
-    Reply, Sample, SequencerSetup, Setup, SlipBudget, SlipDriveOut, SlipSetup, Telemetry,
+    Burst, Command, CommandKind, ControllerSetup, DeviceStatus, DriveOut, LinkError, MAX_BURST,
+    Mode, Refusal, Reply, Sample, SequencerSetup, Setup, SlipBudget, SlipDriveOut, SlipSetup,
+    Telemetry,
 };
 use piezogrip_firmware::units::{Newtons, Volts};
 use piezogrip_firmware::{
-    Fault, ForceController, Grasp, GraspConfig, GraspState, Output, ReflexConfig, SensorReadings,
-    SlipDetector, SlipDetectorConfig, SlipGrasp, SlipGraspDetector,
+    ControllerConfig, Fault, ForceController, Grasp, GraspConfig, GraspState, Output, ReflexConfig,
+    SensorReadings, SlipDetector, SlipDetectorConfig, SlipGrasp, SlipGraspDetector,
 };
 
 /// A stopwatch bracketing each `update` (the image's SysTick; on a host, nothing).
@@ -93,6 +94,12 @@ pub struct Device {
     /// The grasp sequencer's settings ([`Command::ConfigureSequencer`]; `None`: the firmware's
     /// defaults), kept across configurations.
     sequencer: Option<SequencerSetup>,
+    /// The gauge tare the last [`Command::ConfigureController`] set, V (0 before one). The rest
+    /// of that command's settings is kept across configurations in the running controller's
+    /// own config (no copy here: the state stays within its 1 KiB); the tare alone is kept
+    /// here, because [`Command::Tare`] changes the running one and a `Configure` restores the
+    /// configured one, as it always has.
+    tare: f32,
 }
 
 impl Default for Device {
@@ -134,6 +141,7 @@ impl Device {
                 period_max: 0,
             },
             sequencer: None,
+            tare: 0.0,
         }
     }
 
@@ -188,6 +196,7 @@ impl Device {
             Command::SlipBudget => return (Reply::SlipBudget(self.slip_budget), None),
             Command::ConfigureSlip(setup) => self.configure_slip(&setup),
             Command::ConfigureSequencer(setup) => self.configure_sequencer(&setup),
+            Command::ConfigureController(setup) => self.configure_controller(&setup),
             other => self.control(other),
         };
         match reply {
@@ -197,7 +206,16 @@ impl Device {
     }
 
     fn configure(&mut self, setup: &Setup) -> Result<(), Refusal> {
-        let config = setup.controller_config();
+        // The settings beyond the setup's are the running controller's (those of the last
+        // ConfigureController, or the thesis's), its tare the configured one.
+        let config = match self.controller_config() {
+            Some(running) => ControllerSetup {
+                gauge_tare: self.tare,
+                ..ControllerSetup::from_config(running)
+            }
+            .controller_config(setup),
+            None => setup.controller_config(),
+        };
         self.core = match setup.mode {
             Mode::Force { setpoint } => {
                 let mut c = ForceController::try_new(config).map_err(Refusal::from_error)?;
@@ -275,6 +293,39 @@ impl Device {
         self.sequencer = Some(*setup);
         self.film_started = false;
         Ok(())
+    }
+
+    fn configure_controller(&mut self, setup: &ControllerSetup) -> Result<(), Refusal> {
+        if let Core::Force(c) = &mut self.core {
+            if let Some(f) = c.fault() {
+                return Err(Refusal::Faulted(f.code()));
+            }
+            let mut rebuilt =
+                ForceController::try_new(setup.apply(*c.config())).map_err(Refusal::from_error)?;
+            rebuilt.preset_setpoint(c.setpoint_target());
+            *c = rebuilt;
+        } else {
+            let sequencer = self.sequencer.unwrap_or_default();
+            let g = self.idle_grasp()?;
+            let controller = setup.apply(*g.grasp.controller().config());
+            let grasp = Grasp::try_new(sequencer.grasp_config(controller, *g.grasp.reflex()))
+                .map_err(Refusal::from_error)?;
+            let detector = *g.detector.detector();
+            *g = SlipGrasp::new(grasp, detector, g.detector.detection());
+            self.film_started = false;
+        }
+        self.tare = setup.gauge_tare;
+        Ok(())
+    }
+
+    /// The running controller's whole configuration (`None`: unconfigured): what
+    /// [`Command::Configure`], [`Command::ConfigureController`] and the commands since made it.
+    pub fn controller_config(&self) -> Option<&ControllerConfig> {
+        match &self.core {
+            Core::Unconfigured => None,
+            Core::Force(c) => Some(c.config()),
+            Core::Grasp(g) => Some(g.grasp.controller().config()),
+        }
     }
 
     fn control(&mut self, cmd: Command) -> Result<(), Refusal> {
@@ -385,7 +436,8 @@ impl Device {
                 | C::ConfigureSlip(_)
                 | C::Burst(_)
                 | C::SlipBudget
-                | C::ConfigureSequencer(_),
+                | C::ConfigureSequencer(_)
+                | C::ConfigureController(_),
             ) => Ok(()),
         }
     }

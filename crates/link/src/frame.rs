@@ -9,8 +9,8 @@ use serde::de::DeserializeOwned;
 const CRC: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
 
 /// Largest frame before COBS, bytes: version + message + CRC. Every message fits (the largest,
-/// a `Configure`, is about 40 bytes).
-pub const MAX_FRAME: usize = 96;
+/// a `ConfigureController`, is at most 1 + 1 + 99 + 4 = 105 bytes; a `Burst` about 65).
+pub const MAX_FRAME: usize = 128;
 /// Largest frame on the wire: COBS adds one byte per 254 and the delimiter one more.
 pub const MAX_ENCODED: usize = MAX_FRAME + MAX_FRAME / 254 + 2;
 

@@ -34,14 +34,15 @@ pub mod message;
 pub use device::{Device, Meter, NoMeter};
 pub use frame::{Decoder, MAX_ENCODED, MAX_FRAME, encode};
 pub use message::{
-    Burst, Command, CommandKind, DeviceStatus, DriveOut, GraspPhase, LawCode, LinkError, MAX_BURST,
-    Mode, Refusal, Reply, Sample, SequencerSetup, Setup, SlipBudget, SlipDriveOut, SlipSetup,
-    Telemetry,
+    Burst, Command, CommandKind, ControllerSetup, DeadZoneSetup, DeviceStatus, DriveOut,
+    GraspPhase, LawCode, LinkError, MAX_BURST, Mode, RateSourceCode, Refusal, Reply, Sample,
+    SequencerSetup, Setup, SlipBudget, SlipDriveOut, SlipSetup, Telemetry,
 };
 
 /// The protocol version carried in every frame's first byte. A frame with another version is
 /// answered with [`LinkError::UnknownVersion`]. Appending a variant (a command, reply, refusal
 /// or command kind) keeps every earlier frame decoding the same, so it leaves the version as it
 /// is (the watchdog, status and stop commands, and the slip detector's burst, configuration,
-/// lift, place and budget messages were appended); changing or reordering one bumps it.
+/// lift, place and budget messages, the sequencer's and the rest of the controller's configurations
+/// were appended); changing or reordering one bumps it.
 pub const VERSION: u8 = 1;

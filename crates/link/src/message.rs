@@ -3,7 +3,8 @@
 
 use piezogrip_firmware::units::{Hertz, Newtons, Seconds, Volts};
 use piezogrip_firmware::{
-    ControllerConfig, Fault, GraspConfig, GraspState, Law, ReflexConfig, SlipDetectorConfig,
+    ControllerConfig, DeadZone, Fault, GaugeConfig, GraspConfig, GraspState, Law, OutputConfig,
+    PvdfConfig, RateSource, ReflexConfig, SlipDetectorConfig, SupervisorConfig,
 };
 use serde::{Deserialize, Serialize};
 
@@ -48,7 +49,8 @@ pub enum Mode {
 }
 
 /// The device's configuration: the firmware's [`ControllerConfig::thesis_test1`] with these
-/// fields replaced (what a host sets per gripper and experiment).
+/// fields replaced (what a host sets per gripper and experiment). The rest of a gripper's
+/// [`ControllerConfig`] follows in a [`ControllerSetup`] ([`Command::ConfigureController`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Setup {
     /// What the device runs.
@@ -106,6 +108,190 @@ impl Setup {
     /// The sample rate, Hz.
     pub fn sample_rate(&self) -> Hertz<f32> {
         Hertz(1.0 / self.sample_period)
+    }
+}
+
+/// Where the rate signal comes from (the firmware's [`RateSource`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RateSourceCode {
+    /// The PVDF film.
+    Pvdf,
+    /// The backward difference of the (optionally low-passed) force signal.
+    NumericDerivative,
+}
+
+impl From<RateSourceCode> for RateSource {
+    fn from(r: RateSourceCode) -> Self {
+        match r {
+            RateSourceCode::Pvdf => RateSource::Pvdf,
+            RateSourceCode::NumericDerivative => RateSource::NumericDerivative,
+        }
+    }
+}
+
+impl From<RateSource> for RateSourceCode {
+    fn from(r: RateSource) -> Self {
+        match r {
+            RateSource::Pvdf => RateSourceCode::Pvdf,
+            RateSource::NumericDerivative => RateSourceCode::NumericDerivative,
+        }
+    }
+}
+
+/// Dead-zone compensation of a continuous amplifier (the firmware's [`DeadZone`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DeadZoneSetup {
+    /// The amplifier's dead zone, V, in [0, `output_full_scale`).
+    pub width: f32,
+    /// Half-width of the linear region around zero, V, in (0, `output_full_scale`].
+    pub band: f32,
+}
+
+/// The rest of the controller ([`Command::ConfigureController`]): every field of the firmware's
+/// [`ControllerConfig`] that [`Setup`] does not carry, field by field (units and ranges as the
+/// firmware's configs document them). [`Setup`] and this together are the whole
+/// [`ControllerConfig`] ([`ControllerSetup::controller_config`]).
+///
+/// On the wire (postcard, in field order): an `Option` is a flag byte (0 none, 1 some) and then
+/// the value, an enum its variant's index as a varint, an `f32` four bytes little-endian, a `u32`
+/// a varint; at most 99 bytes (every option set, both counts ≥ 2²⁸).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerSetup {
+    /// Where Ḟ comes from.
+    pub rate_source: RateSourceCode,
+    /// Low-pass corner ahead of the numeric derivative, Hz, below Nyquist; `None`: the raw force.
+    pub derivative_lowpass: Option<f32>,
+    /// Setpoint ramp limit, N/s, > 0; `None`: steps.
+    pub setpoint_ramp: Option<f32>,
+    /// Time constant of a bumpless gain change, s, ≥ 0.
+    pub bumpless_time: f32,
+    /// Gauge tare offset, V (after the bias).
+    pub gauge_tare: f32,
+    /// Lower end of the gauge's electrical range, V.
+    pub gauge_rail_low: f32,
+    /// Upper end of the gauge's electrical range, V.
+    pub gauge_rail_high: f32,
+    /// A gauge reading within this of a rail is a rail fault, V, ≥ 0.
+    pub gauge_rail_margin: f32,
+    /// PVDF buffer output at zero rate, V.
+    pub pvdf_offset: f32,
+    /// PVDF buffer-and-gain stage, V/V, non-zero.
+    pub pvdf_gain: f32,
+    /// PVDF low-pass corner, Hz, below Nyquist; `None`: none.
+    pub pvdf_lowpass: Option<f32>,
+    /// PVDF high-pass corner, Hz, below Nyquist.
+    pub pvdf_highpass: f32,
+    /// Lower end of the film channel's electrical range, V.
+    pub pvdf_rail_low: f32,
+    /// Upper end of the film channel's electrical range, V.
+    pub pvdf_rail_high: f32,
+    /// A film reading within this of a rail is a rail fault, V, ≥ 0.
+    pub pvdf_rail_margin: f32,
+    /// The conditioned rate signal's limit, ±V, > 0.
+    pub pvdf_rate_limit: f32,
+    /// Saturation of u, V, > 0.
+    pub output_limit: f32,
+    /// The |u| that gives 100 % duty, V, > 0.
+    pub output_full_scale: f32,
+    /// Dead-zone compensation; `None`: PWM (none).
+    pub output_dead_zone: Option<DeadZoneSetup>,
+    /// Watchdog, sample periods between updates; 0 off, otherwise ≥ 2.
+    pub watchdog_periods: u32,
+    /// PVDF open-circuit test: force rate above which the film must answer, N/s, > 0.
+    pub open_force_rate: f32,
+    /// … the film is flat below this fraction of the implied rate, in [0, 1) …
+    pub open_ratio: f32,
+    /// … for this many consecutive samples, ≥ 1.
+    pub open_samples: u32,
+}
+
+impl Default for ControllerSetup {
+    /// The fields of [`ControllerConfig::thesis_test1`] (what a device without a
+    /// [`Command::ConfigureController`] runs).
+    fn default() -> Self {
+        Self::from_config(&ControllerConfig::thesis_test1())
+    }
+}
+
+impl ControllerSetup {
+    /// The fields of `c` this message carries.
+    pub fn from_config(c: &ControllerConfig) -> Self {
+        Self {
+            rate_source: c.rate_source.into(),
+            derivative_lowpass: c.derivative_lowpass.map(|f| f.0),
+            setpoint_ramp: c.setpoint_ramp,
+            bumpless_time: c.bumpless_time.0,
+            gauge_tare: c.gauge.tare.0,
+            gauge_rail_low: c.gauge.rail_low.0,
+            gauge_rail_high: c.gauge.rail_high.0,
+            gauge_rail_margin: c.gauge.rail_margin.0,
+            pvdf_offset: c.pvdf.offset.0,
+            pvdf_gain: c.pvdf.gain,
+            pvdf_lowpass: c.pvdf.lowpass.map(|f| f.0),
+            pvdf_highpass: c.pvdf.highpass.0,
+            pvdf_rail_low: c.pvdf.rail_low.0,
+            pvdf_rail_high: c.pvdf.rail_high.0,
+            pvdf_rail_margin: c.pvdf.rail_margin.0,
+            pvdf_rate_limit: c.pvdf.rate_limit.0,
+            output_limit: c.output.limit.0,
+            output_full_scale: c.output.full_scale.0,
+            output_dead_zone: c.output.dead_zone.map(|d| DeadZoneSetup {
+                width: d.width.0,
+                band: d.band.0,
+            }),
+            watchdog_periods: c.supervisor.watchdog_periods,
+            open_force_rate: c.supervisor.open_force_rate,
+            open_ratio: c.supervisor.open_ratio,
+            open_samples: c.supervisor.open_samples,
+        }
+    }
+
+    /// `base` with this message's fields replaced (the [`Setup`]'s fields kept).
+    pub fn apply(&self, base: ControllerConfig) -> ControllerConfig {
+        ControllerConfig {
+            rate_source: self.rate_source.into(),
+            derivative_lowpass: self.derivative_lowpass.map(Hertz),
+            setpoint_ramp: self.setpoint_ramp,
+            bumpless_time: Seconds(self.bumpless_time),
+            gauge: GaugeConfig {
+                tare: Volts(self.gauge_tare),
+                rail_low: Volts(self.gauge_rail_low),
+                rail_high: Volts(self.gauge_rail_high),
+                rail_margin: Volts(self.gauge_rail_margin),
+                ..base.gauge
+            },
+            pvdf: PvdfConfig {
+                offset: Volts(self.pvdf_offset),
+                gain: self.pvdf_gain,
+                lowpass: self.pvdf_lowpass.map(Hertz),
+                highpass: Hertz(self.pvdf_highpass),
+                rail_low: Volts(self.pvdf_rail_low),
+                rail_high: Volts(self.pvdf_rail_high),
+                rail_margin: Volts(self.pvdf_rail_margin),
+                rate_limit: Volts(self.pvdf_rate_limit),
+            },
+            output: OutputConfig {
+                limit: Volts(self.output_limit),
+                full_scale: Volts(self.output_full_scale),
+                dead_zone: self.output_dead_zone.map(|d| DeadZone {
+                    width: Volts(d.width),
+                    band: Volts(d.band),
+                }),
+            },
+            supervisor: SupervisorConfig {
+                watchdog_periods: self.watchdog_periods,
+                open_force_rate: self.open_force_rate,
+                open_ratio: self.open_ratio,
+                open_samples: self.open_samples,
+                ..base.supervisor
+            },
+            ..base
+        }
+    }
+
+    /// The whole firmware configuration of `setup` and this message.
+    pub fn controller_config(&self, setup: &Setup) -> ControllerConfig {
+        self.apply(setup.controller_config())
     }
 }
 
@@ -431,6 +617,18 @@ pub enum Command {
     /// across later [`Command::Configure`]s. Grasp mode, while the sequencer is idle (Open or
     /// Stopped); refused with the parameter the firmware rejects.
     ConfigureSequencer(SequencerSetup),
+    /// The rest of the controller's configuration (the gripper file's `[controller]` beyond
+    /// [`Setup`]: filters, rails, output stage, supervisor), validated by the firmware's
+    /// [`ControllerConfig::validate`] together with the present [`Setup`]'s fields and refused
+    /// with the parameter it rejects. Kept across later [`Command::Configure`]s, like
+    /// [`Command::ConfigureSequencer`] (a `Configure` the kept settings do not fit, e.g. a sample
+    /// period whose Nyquist rate is below a kept corner, is refused naming the corner); its
+    /// gauge tare is the one a `Configure` restores (a [`Command::Tare`]'s lasts until the next
+    /// `Configure`, as before). Either mode: in grasp mode only while the sequencer is idle
+    /// (Open or Stopped), refused as [`Refusal::Busy`] otherwise; in force mode refused while a
+    /// fault is latched ([`Refusal::Faulted`]). It rebuilds the controller (filters empty; a
+    /// force-mode setpoint is kept, preset without a ramp).
+    ConfigureController(ControllerSetup),
 }
 
 /// A command's name, for acknowledgements and refusals.
@@ -476,6 +674,8 @@ pub enum CommandKind {
     SlipBudget,
     /// [`Command::ConfigureSequencer`].
     ConfigureSequencer,
+    /// [`Command::ConfigureController`].
+    ConfigureController,
 }
 
 impl Command {
@@ -502,6 +702,7 @@ impl Command {
             Command::Burst(_) => CommandKind::Burst,
             Command::SlipBudget => CommandKind::SlipBudget,
             Command::ConfigureSequencer(_) => CommandKind::ConfigureSequencer,
+            Command::ConfigureController(_) => CommandKind::ConfigureController,
         }
     }
 }
@@ -664,7 +865,7 @@ pub enum Refusal {
 
 impl Refusal {
     /// Parameter names the firmware may reject, indexed by [`Refusal::Invalid`].
-    pub const PARAMETERS: [&'static str; 40] = [
+    pub const PARAMETERS: [&'static str; 63] = [
         "sample_period",
         "gain",
         "rate_gain",
@@ -707,6 +908,30 @@ impl Refusal {
         "hold_fraction",
         "release_duty",
         "release_time",
+        // Appended: the rest of the controller ([`Command::ConfigureController`]).
+        "setpoint_ramp",
+        "bumpless_time",
+        "gauge.tare",
+        "gauge.rail_low",
+        "gauge.rail_high",
+        "gauge.rail_margin",
+        "gauge.rails",
+        "pvdf.offset",
+        "pvdf.gain",
+        "pvdf.lowpass",
+        "pvdf.rail_low",
+        "pvdf.rail_high",
+        "pvdf.rail_margin",
+        "pvdf.rails",
+        "pvdf.rate_limit",
+        "output.limit",
+        "output.full_scale",
+        "output.dead_zone.width",
+        "output.dead_zone.band",
+        "supervisor.watchdog_periods",
+        "supervisor.open_force_rate",
+        "supervisor.open_ratio",
+        "supervisor.open_samples",
     ];
 
     /// The index of `name` in [`Refusal::PARAMETERS`] (255: not in it).

@@ -6,8 +6,9 @@
 //! every frame the device is sent gets exactly one answer.
 
 use piezogrip_link::{
-    Burst, Command, Decoder, Device, LawCode, LinkError, MAX_ENCODED, Mode, NoMeter, Refusal,
-    Reply, Sample, Setup, SlipSetup, encode,
+    Burst, Command, ControllerSetup, DeadZoneSetup, Decoder, Device, LawCode, LinkError,
+    MAX_ENCODED, MAX_FRAME, Mode, NoMeter, RateSourceCode, Refusal, Reply, Sample, Setup,
+    SlipSetup, VERSION, encode,
 };
 use proptest::prelude::*;
 
@@ -92,6 +93,47 @@ fn command() -> impl Strategy<Value = Command> {
         Just(Command::Lift),
         Just(Command::Place),
         Just(Command::SlipBudget),
+        (
+            any::<bool>(),
+            proptest::array::uniform16(any::<u32>()),
+            proptest::array::uniform5(proptest::option::of(any::<u32>())),
+            (any::<u32>(), any::<u32>()),
+        )
+            .prop_map(|(numeric, f, o, (w, n))| {
+                let f = f.map(f32::from_bits);
+                let o = o.map(|x| x.map(f32::from_bits));
+                Command::ConfigureController(ControllerSetup {
+                    rate_source: if numeric {
+                        RateSourceCode::NumericDerivative
+                    } else {
+                        RateSourceCode::Pvdf
+                    },
+                    derivative_lowpass: o[0],
+                    setpoint_ramp: o[1],
+                    bumpless_time: f[0],
+                    gauge_tare: f[1],
+                    gauge_rail_low: f[2],
+                    gauge_rail_high: f[3],
+                    gauge_rail_margin: f[4],
+                    pvdf_offset: f[5],
+                    pvdf_gain: f[6],
+                    pvdf_lowpass: o[2],
+                    pvdf_highpass: f[7],
+                    pvdf_rail_low: f[8],
+                    pvdf_rail_high: f[9],
+                    pvdf_rail_margin: f[10],
+                    pvdf_rate_limit: f[11],
+                    output_limit: f[12],
+                    output_full_scale: f[13],
+                    output_dead_zone: o[3]
+                        .zip(o[4])
+                        .map(|(width, band)| DeadZoneSetup { width, band }),
+                    watchdog_periods: w,
+                    open_force_rate: f[14],
+                    open_ratio: f[15],
+                    open_samples: n,
+                })
+            }),
     ]
 }
 
@@ -180,6 +222,86 @@ proptest! {
         prop_assume!(changed && w != wire(&cmd));
         for r in decode_all(&w) {
             prop_assert!(r.is_err(), "accepted {:?} from a corrupted frame of {:?}", r, cmd);
+        }
+    }
+}
+
+/// A frame around `body` (the postcard message) with a correct CRC: what a sender with a
+/// broken encoder would put on the wire, so that only the message's own checks can refuse it.
+fn frame_around(body: &[u8]) -> Vec<u8> {
+    let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+    let mut raw = vec![VERSION];
+    raw.extend_from_slice(body);
+    let sum = crc.checksum(&raw);
+    raw.extend_from_slice(&sum.to_le_bytes());
+    let mut w = cobs::encode_vec(&raw);
+    w.push(0);
+    w
+}
+
+/// The largest `ConfigureController`: every option set, both counts needing 5 varint bytes.
+fn largest_controller_setup() -> Command {
+    Command::ConfigureController(ControllerSetup {
+        derivative_lowpass: Some(100.0),
+        setpoint_ramp: Some(50.0),
+        pvdf_lowpass: Some(200.0),
+        output_dead_zone: Some(DeadZoneSetup {
+            width: 2.0,
+            band: 0.1,
+        }),
+        watchdog_periods: u32::MAX,
+        open_samples: u32::MAX,
+        ..ControllerSetup::default()
+    })
+}
+
+#[test]
+fn the_largest_controller_setup_fits_a_frame_and_round_trips() {
+    let cmd = largest_controller_setup();
+    let mut body = [0u8; 128];
+    let n = postcard::to_slice(&cmd, &mut body).unwrap().len();
+    // The command's index (1 byte), then the setup: the rate source (1), three optional f32s
+    // (3·5), the optional dead zone (1 + 8), sixteen f32s (16·4), two u32 varints (2·5): 99.
+    assert_eq!(n, 1 + 99);
+    assert!(1 + n + 4 <= MAX_FRAME);
+    assert_eq!(decode_all(&wire(&cmd)), vec![Ok(cmd)]);
+}
+
+#[test]
+fn a_truncated_or_malformed_controller_setup_is_a_bad_frame_not_a_panic() {
+    for cmd in [
+        largest_controller_setup(),
+        Command::ConfigureController(ControllerSetup::default()),
+    ] {
+        let mut buf = [0u8; 128];
+        let body = postcard::to_slice(&cmd, &mut buf).unwrap().to_vec();
+        assert_eq!(decode_all(&frame_around(&body)), vec![Ok(cmd)]);
+        // Every truncation, with its CRC right: the message's bounds checks refuse it.
+        for k in 0..body.len() {
+            assert_eq!(
+                decode_all(&frame_around(&body[..k])),
+                vec![Err(LinkError::BadFrame)],
+                "{k} of {} bytes",
+                body.len()
+            );
+        }
+        // A trailing byte.
+        let mut long = body.clone();
+        long.push(7);
+        assert_eq!(
+            decode_all(&frame_around(&long)),
+            vec![Err(LinkError::BadFrame)]
+        );
+        // Byte 1 is the rate source's code (0 film, 1 derivative), byte 2 the derivative
+        // low-pass's option flag (0 none, 1 some): other values are no message.
+        for (at, bad) in [(1, 2u8), (1, 0x80), (2, 2), (2, 0xFF)] {
+            let mut m = body.clone();
+            m[at] = bad;
+            assert_eq!(
+                decode_all(&frame_around(&m)),
+                vec![Err(LinkError::BadFrame)],
+                "byte {at} = {bad}"
+            );
         }
     }
 }

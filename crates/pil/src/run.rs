@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::qemu::{Qemu, QemuOptions};
 use piezogrip_firmware::units::Seconds;
 use piezogrip_firmware::{ControllerConfig, Direction};
-use piezogrip_link::{Command, DriveOut, GraspPhase, Mode, Reply, Sample, Setup};
+use piezogrip_link::{Command, ControllerSetup, DriveOut, GraspPhase, Mode, Reply, Sample, Setup};
 use piezogrip_plant::reference::THESIS_STEP;
 use piezogrip_plant::{Apparatus, Drive, Initial, Readings, Reference};
 use piezogrip_sim::controller::firmware_drive;
@@ -387,23 +387,26 @@ impl LoopController for GraspAdapter<'_> {
     }
 }
 
+/// The whole controller configuration on the device: `Configure` with the [`Setup`]'s fields,
+/// then `ConfigureController` with the rest (filters, rails, output stage, supervisor).
 fn configure(qemu: &mut Qemu, mode: Mode, config: &ControllerConfig) -> Result<()> {
-    let setup = Setup::from_config(mode, config);
-    if setup.controller_config() != *config {
-        return Err(Error::InvalidOption {
-            parameter: "controller configuration",
-            value: f64::NAN,
-            expected: "one the link's Setup carries (thesis Test 1 defaults besides law, gains, sample period, gauge and force limit)".into(),
-        });
+    let commands = [
+        Command::Configure(Setup::from_config(mode, config)),
+        Command::ConfigureController(ControllerSetup::from_config(config)),
+    ];
+    for cmd in commands {
+        match qemu.request(&cmd)? {
+            Reply::Ack(_) => {}
+            Reply::Error(e) => return Err(Error::Device(e)),
+            other => {
+                return Err(Error::Unexpected {
+                    got: format!("{other:?}"),
+                    to: format!("{:?}", cmd.kind()),
+                });
+            }
+        }
     }
-    match qemu.request(&Command::Configure(setup))? {
-        Reply::Ack(_) => Ok(()),
-        Reply::Error(e) => Err(Error::Device(e)),
-        other => Err(Error::Unexpected {
-            got: format!("{other:?}"),
-            to: "Configure".into(),
-        }),
-    }
+    Ok(())
 }
 
 /// Runs the scenario with the firmware image on QEMU in lock step with the host's plant.

@@ -12,7 +12,7 @@
 use crate::{Pace, Rig, Server, ServerOptions};
 use piezogrip_driver::{Endpoint, Gripper, Options};
 use piezogrip_firmware::GraspConfig;
-use piezogrip_link::{Command, GraspPhase, Mode, Reply, SequencerSetup, Setup};
+use piezogrip_link::{Command, ControllerSetup, GraspPhase, Mode, Reply, SequencerSetup, Setup};
 use piezogrip_plant::Apparatus;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -152,6 +152,9 @@ pub struct DeviceConfig {
     pub sample_rate: f64,
     /// The controller (`None`: [`crate::setup_for`] the apparatus).
     pub setup: Option<Setup>,
+    /// The rest of the controller: filters, rails, output stage, supervisor (`None`: the
+    /// thesis's).
+    pub controller: Option<ControllerSetup>,
     /// The grasp sequencer's settings (`None`: the firmware's defaults); its approach duty is
     /// the grasps' approach duty.
     pub sequencer: Option<SequencerSetup>,
@@ -162,6 +165,7 @@ impl Default for DeviceConfig {
         Self {
             sample_rate: SAMPLE_RATE,
             setup: None,
+            controller: None,
             sequencer: None,
         }
     }
@@ -173,6 +177,7 @@ impl DeviceConfig {
         Self {
             sample_rate,
             setup: Some(Setup::from_config(Mode::Grasp, &config.controller)),
+            controller: Some(ControllerSetup::from_config(&config.controller)),
             sequencer: Some(SequencerSetup::from_config(config)),
         }
     }
@@ -207,6 +212,7 @@ pub fn simulate_on(
         seed,
         crate::host_firmware(),
         device.setup,
+        device.controller,
         device.sequencer,
     )?;
     // The device's clock starts with its first sample.

@@ -41,8 +41,8 @@ pub mod accuracy;
 use piezogrip_firmware::units::Seconds;
 use piezogrip_firmware::{ControllerConfig, Direction, GraspConfig, Law};
 use piezogrip_link::{
-    Command, CommandKind, Decoder, Device, DeviceStatus, GraspPhase, LinkError, MAX_ENCODED, Mode,
-    NoMeter, Refusal, Reply, Sample, SequencerSetup, Setup, encode,
+    Command, CommandKind, ControllerSetup, Decoder, Device, DeviceStatus, GraspPhase, LinkError,
+    MAX_ENCODED, Mode, NoMeter, Refusal, Reply, Sample, SequencerSetup, Setup, encode,
 };
 use piezogrip_plant::{Apparatus, Initial, Plant};
 use piezogrip_sim::controller::firmware_drive;
@@ -145,6 +145,10 @@ pub struct ServerOptions {
     /// The device's controller (a gripper file's `[controller]`); `None`: [`setup_for`] the
     /// apparatus. Its sample period is replaced by `sample_rate`'s.
     pub setup: Option<Setup>,
+    /// The rest of the device's controller (a gripper file's `[controller]` beyond [`Setup`]:
+    /// filters, rails, output stage, supervisor; [`Command::ConfigureController`]); `None`: the
+    /// thesis's.
+    pub controller: Option<ControllerSetup>,
     /// The grasp sequencer's settings (a gripper file's `[controller.grasp]`); `None`: the
     /// firmware's defaults.
     pub sequencer: Option<SequencerSetup>,
@@ -152,11 +156,12 @@ pub struct ServerOptions {
 
 impl ServerOptions {
     /// These options serving a gripper's firmware configuration (a gripper file's
-    /// `[controller]`): its controller as far as [`Setup`] carries it, its grasp sequencer's
-    /// settings, and `sample_rate` (Hz).
+    /// `[controller]`): its whole controller ([`Setup`] and [`ControllerSetup`]), its grasp
+    /// sequencer's settings, and `sample_rate` (Hz).
     pub fn with_firmware_config(mut self, sample_rate: f64, config: &GraspConfig) -> Self {
         self.sample_rate = sample_rate;
         self.setup = Some(Setup::from_config(Mode::Grasp, &config.controller));
+        self.controller = Some(ControllerSetup::from_config(&config.controller));
         self.sequencer = Some(SequencerSetup::from_config(config));
         self
     }
@@ -175,6 +180,7 @@ impl Default for ServerOptions {
             allow_remote: false,
             log: false,
             setup: None,
+            controller: None,
             sequencer: None,
         }
     }
@@ -352,6 +358,7 @@ impl Server {
             o.seed,
             firmware,
             o.setup,
+            o.controller,
             o.sequencer,
         )?;
         let listener = TcpListener::bind(listen).map_err(|source| Error::Io {
@@ -788,13 +795,16 @@ impl Rig {
         seed: u64,
         device: Box<dyn Firmware>,
     ) -> Result<Self, Error> {
-        Self::configured(apparatus, sample_rate, gap, seed, device, None, None)
+        Self::configured(apparatus, sample_rate, gap, seed, device, None, None, None)
     }
 
     /// [`Rig::with_firmware`] with the device's controller `setup` (`None`: [`setup_for`] the
-    /// apparatus; its sample period replaced by `sample_rate`'s) and the grasp sequencer's
-    /// settings (`None`: the firmware's defaults), as a gripper file gives them. A setting the
-    /// firmware refuses is [`Error::Configure`], naming it.
+    /// apparatus; its sample period replaced by `sample_rate`'s), the rest of its controller
+    /// `controller` (filters, rails, output stage, supervisor; `None`: the thesis's, not sent)
+    /// and the grasp sequencer's settings (`None`: the firmware's defaults), as a gripper file
+    /// gives them: sent as `Configure`, `ConfigureController`, `ConfigureSequencer`. A setting
+    /// the firmware refuses is [`Error::Configure`], naming it.
+    #[allow(clippy::too_many_arguments)]
     pub fn configured(
         apparatus: &Apparatus,
         sample_rate: f64,
@@ -802,6 +812,7 @@ impl Rig {
         seed: u64,
         mut device: Box<dyn Firmware>,
         setup: Option<Setup>,
+        controller: Option<ControllerSetup>,
         sequencer: Option<SequencerSetup>,
     ) -> Result<Self, Error> {
         apparatus.validate()?;
@@ -832,6 +843,7 @@ impl Rig {
             None => setup_for(apparatus, sample_rate),
         };
         let mut commands = vec![Command::Configure(setup)];
+        commands.extend(controller.map(Command::ConfigureController));
         commands.extend(sequencer.map(Command::ConfigureSequencer));
         for cmd in commands {
             match device.command(cmd)?.0 {
