@@ -8,6 +8,9 @@
 //! documented `limit / full_scale` (the law's u = K·(r − F − ℓ·Ḟ) computed by hand is far past
 //! any limit used).
 
+mod common;
+
+use common::{ack, refusal};
 use piezogrip_firmware::units::{Hertz, Newtons, Seconds, Volts};
 use piezogrip_firmware::{
     ControllerConfig, DeadZone, GaugeConfig, Law, OutputConfig, PvdfConfig, RateSource,
@@ -77,18 +80,6 @@ fn over_the_wire(cmd: &Command) -> Command {
         .collect();
     assert_eq!(got.len(), 1);
     got[0].expect("decodes")
-}
-
-fn ack(d: &mut Device, cmd: Command) {
-    let r = d.command(cmd, &mut NoMeter).0;
-    assert!(matches!(r, Reply::Ack(_)), "{cmd:?}: {r:?}");
-}
-
-fn refusal(d: &mut Device, cmd: Command) -> Option<Refusal> {
-    match d.command(cmd, &mut NoMeter).0 {
-        Reply::Error(LinkError::Refused { reason, .. }) => Some(reason),
-        _ => None,
-    }
 }
 
 #[test]

@@ -6,26 +6,16 @@
 //! contact stops (Stopped, not stalled by force) once the approach has lasted longer than the
 //! configured timeout, counted in samples of the configured period.
 
+mod common;
+
+use common::{ack, refusal};
 use piezogrip_firmware::{ControllerConfig, GraspConfig};
 use piezogrip_link::{
-    Command, Device, GraspPhase, LinkError, Mode, NoMeter, Refusal, Reply, Sample, SequencerSetup,
-    Setup,
+    Command, Device, GraspPhase, Mode, NoMeter, Refusal, Reply, Sample, SequencerSetup, Setup,
 };
 
 fn setup() -> Setup {
     Setup::from_config(Mode::Grasp, &ControllerConfig::thesis_test1())
-}
-
-fn ack(d: &mut Device, cmd: Command) {
-    let r = d.command(cmd, &mut NoMeter).0;
-    assert!(matches!(r, Reply::Ack(_)), "{cmd:?}: {r:?}");
-}
-
-fn refusal(d: &mut Device, cmd: Command) -> Option<Refusal> {
-    match d.command(cmd, &mut NoMeter).0 {
-        Reply::Error(LinkError::Refused { reason, .. }) => Some(reason),
-        _ => None,
-    }
 }
 
 /// Samples with no force on the gauge (no object) from `from_ms` for `n` ms; the phase after.

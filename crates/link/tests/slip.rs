@@ -6,6 +6,9 @@
 //! controller's period over the detector's (1 ms / 100 µs = 10); a counting meter's ticks are
 //! summed as its calls dictate.
 
+mod common;
+
+use common::{ack, refused};
 use piezogrip_firmware::{ControllerConfig, ReflexConfig};
 use piezogrip_link::{
     Burst, Command, CommandKind, Device, GraspPhase, LinkError, MAX_BURST, Meter, Mode, NoMeter,
@@ -14,18 +17,6 @@ use piezogrip_link::{
 
 fn setup(mode: Mode) -> Setup {
     Setup::from_config(mode, &ControllerConfig::thesis_test1())
-}
-
-fn ack(d: &mut Device, cmd: Command) {
-    let r = d.command(cmd, &mut NoMeter).0;
-    assert!(matches!(r, Reply::Ack(_)), "{cmd:?}: {r:?}");
-}
-
-fn refusal(r: Reply) -> Option<Refusal> {
-    match r {
-        Reply::Error(LinkError::Refused { reason, .. }) => Some(reason),
-        _ => None,
-    }
 }
 
 fn burst(s: &Setup, force: f32, now_us: u64, film: &[f32]) -> Command {
@@ -50,7 +41,7 @@ fn a_burst_of_another_length_is_refused_naming_its_count() {
     let mut d = Device::new();
     // Unconfigured, then force mode: refused for that.
     assert_eq!(
-        refusal(d.command(burst(&s, 0.0, 0, &[]), &mut NoMeter).0),
+        refused(d.command(burst(&s, 0.0, 0, &[]), &mut NoMeter).0),
         Some(Refusal::NotConfigured)
     );
     ack(
@@ -58,7 +49,7 @@ fn a_burst_of_another_length_is_refused_naming_its_count() {
         Command::Configure(setup(Mode::Force { setpoint: 1.0 })),
     );
     assert_eq!(
-        refusal(d.command(burst(&s, 0.0, 0, &[]), &mut NoMeter).0),
+        refused(d.command(burst(&s, 0.0, 0, &[]), &mut NoMeter).0),
         Some(Refusal::WrongMode)
     );
     ack(&mut d, Command::Configure(s));
@@ -73,7 +64,7 @@ fn a_burst_of_another_length_is_refused_naming_its_count() {
             .command(burst(&s, 0.0, 1000, &vec![0.0; n]), &mut NoMeter)
             .0;
         assert_eq!(
-            refusal(r),
+            refused(r),
             Some(Refusal::BurstCount {
                 got: n as u8,
                 expected: 10
@@ -118,7 +109,7 @@ fn the_detector_configuration_is_checked_and_named() {
         Command::Configure(setup(Mode::Force { setpoint: 1.0 })),
     );
     let r = d.command(Command::ConfigureSlip(SlipSetup::default()), &mut NoMeter);
-    assert_eq!(refusal(r.0), Some(Refusal::WrongMode));
+    assert_eq!(refused(r.0), Some(Refusal::WrongMode));
     ack(&mut d, Command::Configure(s));
     let name = |r: Reply| match r {
         Reply::Error(e @ LinkError::Refused { .. }) => e.to_string(),
@@ -169,7 +160,7 @@ fn the_detector_configuration_is_checked_and_named() {
         Reply::SlipDrive(_)
     ));
     assert_eq!(
-        refusal(d.command(burst(&s, 0.0, 1000, &[0.0; 10]), &mut NoMeter).0),
+        refused(d.command(burst(&s, 0.0, 1000, &[0.0; 10]), &mut NoMeter).0),
         Some(Refusal::BurstCount {
             got: 10,
             expected: 5
@@ -184,7 +175,7 @@ fn the_detector_configuration_is_checked_and_named() {
         },
     );
     let r = d.command(Command::ConfigureSlip(SlipSetup::default()), &mut NoMeter);
-    assert_eq!(refusal(r.0), Some(Refusal::Busy));
+    assert_eq!(refused(r.0), Some(Refusal::Busy));
     assert_eq!(
         r.0,
         Reply::Error(LinkError::Refused {
@@ -216,7 +207,7 @@ fn a_slip_in_lift_raises_the_target_by_the_reflex_and_the_costs_are_read_back() 
     ack(&mut d, Command::ConfigureSlip(SlipSetup::default()));
     // Lift is refused before the sequencer holds anything.
     assert_eq!(
-        refusal(d.command(Command::Lift, &mut NoMeter).0),
+        refused(d.command(Command::Lift, &mut NoMeter).0),
         Some(Refusal::WrongPhase(GraspPhase::Open))
     );
     let target = 1.0f32;
@@ -256,7 +247,7 @@ fn a_slip_in_lift_raises_the_target_by_the_reflex_and_the_costs_are_read_back() 
     assert_eq!(phase, Some(GraspPhase::ForceControl));
     ack(&mut d, Command::Lift);
     assert_eq!(
-        refusal(d.command(Command::Lift, &mut NoMeter).0),
+        refused(d.command(Command::Lift, &mut NoMeter).0),
         Some(Refusal::WrongPhase(GraspPhase::Lift))
     );
     // 100 ms of quiet film (the detector's 30 ms quiet period after arming passes), then a
@@ -315,7 +306,7 @@ fn a_slip_in_lift_raises_the_target_by_the_reflex_and_the_costs_are_read_back() 
     // Place, then Place again is refused.
     ack(&mut d, Command::Place);
     assert_eq!(
-        refusal(d.command(Command::Place, &mut NoMeter).0),
+        refused(d.command(Command::Place, &mut NoMeter).0),
         Some(Refusal::WrongPhase(GraspPhase::Place))
     );
 }

@@ -14,8 +14,9 @@ use piezogrip_link::{Command, ControllerSetup, GraspPhase, Mode, Reply, Sequence
 use piezogrip_plant::Apparatus;
 use piezogrip_virtual::{Rig, ServerOptions, host_firmware};
 
-fn phase_after(options: &ServerOptions, samples: usize) -> Option<GraspPhase> {
-    let mut rig = Rig::configured(
+/// The rig `options` configure (as `virtual --gripper` does), 50 mm open, seed 0.
+fn rig(options: &ServerOptions) -> Rig {
+    Rig::configured(
         &options.apparatus,
         options.sample_rate,
         0.05,
@@ -25,7 +26,11 @@ fn phase_after(options: &ServerOptions, samples: usize) -> Option<GraspPhase> {
         options.controller,
         options.sequencer,
     )
-    .unwrap();
+    .unwrap()
+}
+
+fn phase_after(options: &ServerOptions, samples: usize) -> Option<GraspPhase> {
+    let mut rig = rig(options);
     let r = rig
         .command(Command::Grasp {
             force: 2.0,
@@ -91,17 +96,7 @@ fn a_setting_the_firmware_refuses_is_a_configuration_error_naming_it() {
 /// The largest commanded duty and the jaw travel (m) over `samples` samples of a 2 N grasp at
 /// approach duty 0.3, from 50 mm open.
 fn duty_and_travel(options: &ServerOptions, samples: usize) -> (f64, f64) {
-    let mut rig = Rig::configured(
-        &options.apparatus,
-        options.sample_rate,
-        0.05,
-        0,
-        host_firmware(),
-        options.setup,
-        options.controller,
-        options.sequencer,
-    )
-    .unwrap();
+    let mut rig = rig(options);
     let gap0 = rig.view().gap;
     let r = rig
         .command(Command::Grasp {
